@@ -3,6 +3,7 @@
 //! |w| <= pi/2 (Taylor polynomials), with tested error bounds.
 
 use super::has_avx2_fma;
+use super::mlp::{Net, V8};
 
 /// Multiply-add (fused or not), lane-wise division and horizontal sums.
 pub(super) trait Arith {
@@ -11,6 +12,10 @@ pub(super) trait Arith {
     /// The lane sums of four vectors, in the order of two rounds of `vhaddps` and a
     /// final add of the two 128-bit halves (the same order on every path).
     fn reduce4(a: &[[f32; 8]; 4]) -> [f32; 4];
+    /// tanh of every lane of every vector, in place.
+    fn tanh_vectors(v: &mut [[f32; 8]]);
+    /// [`Net::hidden_layers_with`] on this path.
+    fn hidden_layers(net: &Net, bufs: &mut [Vec<V8>], n: usize);
 }
 
 /// `vhaddps` of two vectors: pairwise sums, interleaved per 128-bit half.
@@ -63,6 +68,44 @@ impl Arith for Fused {
             reduce4_generic(a)
         }
     }
+    #[inline(always)]
+    fn tanh_vectors(v: &mut [[f32; 8]]) {
+        // SAFETY: as above, `Fused` runs only where AVX2 and FMA were detected.
+        unsafe { tanh_vectors_avx2(v) }
+    }
+    #[inline(always)]
+    fn hidden_layers(net: &Net, bufs: &mut [Vec<V8>], n: usize) {
+        net.hidden_layers_with::<Fused>(bufs, n);
+    }
+}
+
+/// A loop of its own (not inlined into the kernel, where it would share the 16 ymm
+/// registers with the layer's accumulators and spill).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline(never)]
+unsafe fn tanh_vectors_avx2(v: &mut [[f32; 8]]) {
+    use std::arch::x86_64::*;
+    // Intrinsics, not a lane loop: LLVM's loop vectoriser would vectorise across the
+    // vectors of `v` (transposing them) instead of within each.
+    let c = |x: f32| _mm256_set1_ps(x);
+    let [p0, p1, p2, p3] = TANH_P.map(c);
+    let [q1, q2, q3, q4] = TANH_Q.map(c);
+    let (lo, hi, one) = (c(-TANH_CLAMP), c(TANH_CLAMP), c(1.0));
+    for v in v {
+        let x = _mm256_loadu_ps(v.as_ptr());
+        // max(lo, x) then min(hi, .) keep a NaN x (the second operand), as f32::clamp does.
+        let x = _mm256_min_ps(hi, _mm256_max_ps(lo, x));
+        let y = _mm256_mul_ps(x, x);
+        let y2 = _mm256_mul_ps(y, y);
+        let p = _mm256_fmadd_ps(_mm256_fmadd_ps(p3, y, p2), y2, _mm256_fmadd_ps(p1, y, p0));
+        let q = _mm256_fmadd_ps(
+            _mm256_fmadd_ps(q4, y2, _mm256_fmadd_ps(q3, y, q2)),
+            y2,
+            _mm256_fmadd_ps(q1, y, one),
+        );
+        _mm256_storeu_ps(v.as_mut_ptr(), _mm256_div_ps(_mm256_mul_ps(x, p), q));
+    }
 }
 impl Arith for Plain {
     #[inline(always)]
@@ -80,6 +123,16 @@ impl Arith for Plain {
     #[inline(always)]
     fn reduce4(a: &[[f32; 8]; 4]) -> [f32; 4] {
         reduce4_generic(a)
+    }
+    #[inline(always)]
+    fn tanh_vectors(v: &mut [[f32; 8]]) {
+        for x in v {
+            *x = activate::<Plain, 8>(*x, true);
+        }
+    }
+    #[inline(always)]
+    fn hidden_layers(net: &Net, bufs: &mut [Vec<V8>], n: usize) {
+        net.hidden_layers_with::<Plain>(bufs, n);
     }
 }
 

@@ -15,7 +15,7 @@
 //! ([`Arith::reduce4`]). Every trajectory's arithmetic is the same whatever it is
 //! paired with, so results do not depend on M, on the chunking or on the thread count.
 
-use super::approx::{activate, Arith};
+use super::approx::Arith;
 
 /// Eight f32 lanes, 32-byte aligned (one ymm register).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -107,6 +107,13 @@ impl Net {
         n: usize,
         out: &mut [[f32; L]],
     ) {
+        A::hidden_layers(self, bufs, n);
+        self.output_layer::<A, L>(bufs, n, out);
+    }
+
+    /// The hidden layers, tanh included: `bufs[k + 1]` from `bufs[k]`.
+    #[inline(always)]
+    pub(super) fn hidden_layers_with<A: Arith>(&self, bufs: &mut [Vec<V8>], n: usize) {
         for (k, layer) in self.hidden.iter().enumerate() {
             let (before, after) = bufs.split_at_mut(k + 1);
             let (input, output) = (&before[k][..], &mut after[0][..]);
@@ -120,9 +127,7 @@ impl Net {
                     let acc = tile::<A, 2>(w, &layer.b[tile_k], x);
                     for (b, acc) in acc.iter().enumerate() {
                         let dst = &mut output[(t + b) * so + 4 * tile_k..(t + b) * so + 4 * tile_k + 4];
-                        for (d, a) in dst.iter_mut().zip(acc) {
-                            *d = V8(activate::<A, 8>(a.0, true));
-                        }
+                        dst.copy_from_slice(acc);
                     }
                 }
                 t += 2;
@@ -133,12 +138,18 @@ impl Net {
                     let w = &layer.w[tile_k * layer.n_in..(tile_k + 1) * layer.n_in];
                     let acc = tile::<A, 1>(w, &layer.b[tile_k], x);
                     let dst = &mut output[t * so + 4 * tile_k..t * so + 4 * tile_k + 4];
-                    for (d, a) in dst.iter_mut().zip(&acc[0]) {
-                        *d = V8(activate::<A, 8>(a.0, true));
-                    }
+                    dst.copy_from_slice(&acc[0]);
                 }
             }
+            // tanh in a pass of its own over the n pre-activation vectors, one vector at
+            // a time: fused into the tile loop it needs more than 16 registers and spills.
+            A::tanh_vectors(flat8(&mut output[..n * so]));
         }
+    }
+
+    /// The output layer's pre-activations `out[o][t]` from the last hidden layer.
+    #[inline(always)]
+    fn output_layer<A: Arith, const L: usize>(&self, bufs: &[Vec<V8>], n: usize, out: &mut [[f32; L]]) {
         let last = &bufs[self.hidden.len()];
         let s = self.strides[self.hidden.len()];
         let (row0, row1) = self.out_w.split_at(s);
@@ -174,6 +185,13 @@ fn flat(v: &[V8]) -> &[f32] {
     // SAFETY: V8 is repr(C) around [f32; 8] (size 32, no padding), so a slice of n V8s
     // is 8 n contiguous, initialised f32s with the same lifetime.
     unsafe { std::slice::from_raw_parts(v.as_ptr().cast::<f32>(), v.len() * 8) }
+}
+
+/// The lane arrays of a slice of V8.
+#[inline(always)]
+fn flat8(v: &mut [V8]) -> &mut [[f32; 8]] {
+    // SAFETY: V8 is repr(C) around [f32; 8], so the two have the same layout.
+    unsafe { std::slice::from_raw_parts_mut(v.as_mut_ptr().cast::<[f32; 8]>(), v.len()) }
 }
 
 /// acc[b] = bias + sum_i w[i] x[b][i] for B trajectories at once (32 units each).
