@@ -77,58 +77,157 @@ fn has_avx2_fma() -> bool {
     }
 }
 
+/// What the engine reuses from one policy to the next (the packed weights and the
+/// activation buffers), so that evaluating a population allocates nothing per policy.
+#[derive(Default)]
+pub struct Scratch {
+    net: Net,
+    bufs: Vec<Vec<V8>>,
+}
+
 /// (J, Z) for each start state under the policy theta (flat layout of
 /// [`crate::policy`]), written to `out` (cleared first). `model.sizes` must start
 /// with 4 and end with 2, and theta must fit them.
 pub fn nav_returns(model: &NavModel, theta: &[f64], starts: &[State], out: &mut Vec<Returns>) {
-    nav_returns_on(model, theta, starts, out, false);
+    nav_returns_with(model, theta, starts, out, &mut Scratch::default());
+}
+
+/// [`nav_returns`] with buffers kept in `scratch` between calls (the same results).
+pub fn nav_returns_with(
+    model: &NavModel,
+    theta: &[f64],
+    starts: &[State],
+    out: &mut Vec<Returns>,
+    scratch: &mut Scratch,
+) {
+    nav_returns_on(model, theta, starts, out, scratch, false);
 }
 
 /// [`nav_returns`] on the portable kernel whatever the CPU (for tests and comparisons).
 pub fn nav_returns_portable(model: &NavModel, theta: &[f64], starts: &[State], out: &mut Vec<Returns>) {
-    nav_returns_on(model, theta, starts, out, true);
+    nav_returns_on(model, theta, starts, out, &mut Scratch::default(), true);
 }
 
-fn nav_returns_on(model: &NavModel, theta: &[f64], starts: &[State], out: &mut Vec<Returns>, portable: bool) {
+fn nav_returns_on(
+    model: &NavModel,
+    theta: &[f64],
+    starts: &[State],
+    out: &mut Vec<Returns>,
+    scratch: &mut Scratch,
+    portable: bool,
+) {
     out.clear();
-    let w = Net::new(model.sizes, theta);
+    let Scratch { net, bufs } = scratch;
+    net.pack(model.sizes, theta, LANES, bufs);
     let consts = Consts::new(model.world);
     #[cfg(target_arch = "x86_64")]
     {
         if !portable && has_avx2_fma() {
             // SAFETY: the CPU supports AVX2 and FMA (checked just above).
-            unsafe { returns_avx2(model, &consts, &w, starts, out) };
+            unsafe { returns_avx2(model, &consts, net, bufs, starts, out) };
             return;
         }
     }
-    returns_generic::<Plain>(model, &consts, &w, starts, out);
+    returns_generic::<Plain>(model, &consts, net, bufs, starts, out);
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn returns_avx2(model: &NavModel, consts: &Consts, w: &Net, starts: &[State], out: &mut Vec<Returns>) {
-    returns_generic::<Fused>(model, consts, w, starts, out);
-}
-
-#[inline(always)]
-fn returns_generic<A: Arith>(
+unsafe fn returns_avx2(
     model: &NavModel,
     consts: &Consts,
     w: &Net,
+    bufs: &mut [Vec<V8>],
     starts: &[State],
     out: &mut Vec<Returns>,
 ) {
-    let mut bufs = w.buffers(LANES);
+    returns_generic::<Fused>(model, consts, w, bufs, starts, out);
+}
+
+#[inline(always)]
+fn returns_generic<A: Arith + Chunk>(
+    model: &NavModel,
+    consts: &Consts,
+    w: &Net,
+    bufs: &mut [Vec<V8>],
+    starts: &[State],
+    out: &mut Vec<Returns>,
+) {
     let mut rest = starts;
     while !rest.is_empty() {
-        let take = if rest.len() > 8 { rest.len().min(16) } else { rest.len() };
+        let take = rest.len().min(16);
+        let run = &rest[..take];
+        // A chunk of 16 lanes for 9..=16 trajectories: measured faster for M = 10 than
+        // 8 + 4 lanes or 12 lanes, although lanes are wasted.
         if take > 8 {
-            chunk::<A, 16>(model, consts, w, &mut bufs, &rest[..take], out);
+            A::chunk::<16>(model, consts, w, bufs, run, out);
         } else {
-            chunk::<A, 8>(model, consts, w, &mut bufs, &rest[..take], out);
+            A::chunk::<8>(model, consts, w, bufs, run, out);
         }
         rest = &rest[take..];
     }
+}
+
+/// How a path runs one chunk of up to L trajectories. On the AVX2 path each L is
+/// compiled as a function of its own (`chunk_avx2`): inlined together into one, the
+/// kernels for 16 and 8 lanes came out measurably slower.
+trait Chunk {
+    fn chunk<const L: usize>(
+        model: &NavModel,
+        c: &Consts,
+        net: &Net,
+        bufs: &mut [Vec<V8>],
+        starts: &[State],
+        out: &mut Vec<Returns>,
+    );
+}
+
+impl Chunk for Plain {
+    fn chunk<const L: usize>(
+        model: &NavModel,
+        c: &Consts,
+        net: &Net,
+        bufs: &mut [Vec<V8>],
+        starts: &[State],
+        out: &mut Vec<Returns>,
+    ) {
+        chunk::<Plain, L>(model, c, net, bufs, starts, out);
+    }
+}
+
+impl Chunk for Fused {
+    #[inline(always)]
+    fn chunk<const L: usize>(
+        model: &NavModel,
+        c: &Consts,
+        net: &Net,
+        bufs: &mut [Vec<V8>],
+        starts: &[State],
+        out: &mut Vec<Returns>,
+    ) {
+        // SAFETY: `Fused` runs only where AVX2 and FMA were detected.
+        #[cfg(target_arch = "x86_64")]
+        unsafe {
+            chunk_avx2::<L>(model, c, net, bufs, starts, out)
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        chunk::<Fused, L>(model, c, net, bufs, starts, out);
+    }
+}
+
+/// One chunk on the AVX2+FMA path.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline(never)]
+unsafe fn chunk_avx2<const L: usize>(
+    model: &NavModel,
+    c: &Consts,
+    net: &Net,
+    bufs: &mut [Vec<V8>],
+    starts: &[State],
+    out: &mut Vec<Returns>,
+) {
+    chunk::<Fused, L>(model, c, net, bufs, starts, out);
 }
 
 /// The world's constants in f32.

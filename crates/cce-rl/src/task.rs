@@ -12,7 +12,7 @@
 //! [`TaskConfig::nav_experiment`] gives Table 1 of nav.md; a config file can write any
 //! other combination of [`Functional`]s.
 
-use crate::engine::{nav_returns, NavModel, Returns};
+use crate::engine::{nav_returns_with, NavModel, Returns, Scratch};
 use crate::episode::Episode;
 use crate::functional::{Functional, FunctionalError, LinearForm};
 use crate::lqr::{LqrConfig, LqrError};
@@ -277,17 +277,19 @@ impl Task {
         let Kind::Nav { world, .. } = &self.kind else {
             return Err(TaskError::Unsupported("start_states (nav only)"));
         };
-        let mut rng = stream(seed, Purpose::User, START_STREAM, 0);
-        Ok((0..count).map(|_| world.start_state(&mut rng)).collect())
+        let mut starts = Vec::with_capacity(count);
+        fill_start_states(world, seed, count, &mut starts);
+        Ok(starts)
     }
 
     /// J and Z of `count` trajectories from the start states of `seed`, with the batched
     /// engine (nav) or the sampled lqr rollout.
     pub fn returns(&self, theta: &[f64], seed: u64, count: usize) -> Result<PolicyReturns, TaskError> {
         self.check_theta(theta)?;
-        let mut buffer = Vec::new();
-        self.returns_into(theta, seed, count, &mut buffer)?;
-        Ok(PolicyReturns { j: buffer.iter().map(|r| r.j).collect(), z: buffer.iter().map(|r| r.z).collect() })
+        let mut buffers = Buffers::default();
+        self.returns_into(theta, seed, count, &mut buffers)?;
+        let out = &buffers.returns;
+        Ok(PolicyReturns { j: out.iter().map(|r| r.j).collect(), z: out.iter().map(|r| r.z).collect() })
     }
 
     fn returns_into(
@@ -295,12 +297,13 @@ impl Task {
         theta: &[f64],
         seed: u64,
         count: usize,
-        out: &mut Vec<Returns>,
+        buffers: &mut Buffers,
     ) -> Result<(), TaskError> {
+        let Buffers { returns: out, starts, engine } = buffers;
         match &self.kind {
             Kind::Nav { world, sizes, objective, cost } => {
-                let starts = self.start_states(seed, count)?;
-                nav_returns(&NavModel { world, sizes, objective, cost }, theta, &starts, out);
+                fill_start_states(world, seed, count, starts);
+                nav_returns_with(&NavModel { world, sizes, objective, cost }, theta, starts, out, engine);
             }
             Kind::Lqr { exact: Some(_), .. } => {
                 return Err(TaskError::Unsupported("trajectories in exact mode"))
@@ -360,6 +363,10 @@ impl Task {
 
     fn check_theta(&self, theta: &[f64]) -> Result<(), TaskError> {
         self.policy.check_theta(theta)?;
+        // A fold without early exit vectorises; the scan for the index runs only on failure.
+        if theta.iter().fold(true, |ok, t| ok & t.is_finite()) {
+            return Ok(());
+        }
         match theta.iter().position(|t| !t.is_finite()) {
             Some(index) => Err(TaskError::Theta { index, value: theta[index] }),
             None => Ok(()),
@@ -370,7 +377,7 @@ impl Task {
         &self,
         theta: &[f64],
         seed: u64,
-        buffer: &mut Vec<Returns>,
+        buffers: &mut Buffers,
     ) -> Result<Evaluation, TaskError> {
         self.check_theta(theta)?;
         if let Kind::Lqr { exact: Some(lqr), .. } = &self.kind {
@@ -378,9 +385,24 @@ impl Task {
             // One closed-form evaluation counts as one simulation (as in cce-core's testfns).
             return Ok(Evaluation { objective: g, constraints: vec![h], reported: None, trajectories: 1 });
         }
-        self.returns_into(theta, seed, self.config.trajectories, buffer)?;
-        self.aggregate(buffer)
+        self.returns_into(theta, seed, self.config.trajectories, buffers)?;
+        self.aggregate(&buffers.returns)
     }
+}
+
+/// What one worker reuses from one policy to the next.
+#[derive(Default)]
+struct Buffers {
+    returns: Vec<Returns>,
+    starts: Vec<State>,
+    engine: Scratch,
+}
+
+/// `starts` = the first `count` start states of `seed`'s stream.
+fn fill_start_states(world: &NavConfig, seed: u64, count: usize, starts: &mut Vec<State>) {
+    let mut rng = stream(seed, Purpose::User, START_STREAM, 0);
+    starts.clear();
+    starts.extend((0..count).map(|_| world.start_state(&mut rng)));
 }
 
 impl Problem for Task {
@@ -389,7 +411,7 @@ impl Problem for Task {
     }
 
     fn evaluate(&self, theta: &[f64], seed: u64) -> Result<Evaluation, BoxError> {
-        Ok(self.evaluate_with(theta, seed, &mut Vec::new())?)
+        Ok(self.evaluate_with(theta, seed, &mut Buffers::default())?)
     }
 
     /// The whole population, in parallel over policies (one reusable buffer per rayon
@@ -411,7 +433,7 @@ impl Problem for Task {
             .thetas
             .par_chunks_exact(population.dim.max(1))
             .zip(seeds.par_iter())
-            .map_init(Vec::new, |buffer, (theta, &seed)| self.evaluate_with(theta, seed, buffer))
+            .map_init(Buffers::default, |buffers, (theta, &seed)| self.evaluate_with(theta, seed, buffers))
             .collect();
         Ok(evaluations?)
     }

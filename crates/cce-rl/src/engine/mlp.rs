@@ -28,6 +28,7 @@ const ZERO: V8 = V8([0.0; 8]);
 const TILE: usize = 32;
 
 /// A hidden layer: `tiles` tiles of 32 units over `n_in` inputs.
+#[derive(Default)]
 struct Hidden {
     n_in: usize,
     /// [tile][input] -> 32 weights.
@@ -36,7 +37,9 @@ struct Hidden {
     b: Vec<[V8; 4]>,
 }
 
-/// The packed network.
+/// The packed network, with its activation buffers. [`Net::pack`] refills it for the
+/// next policy without allocating (once it has seen the shape).
+#[derive(Default)]
 pub(super) struct Net {
     hidden: Vec<Hidden>,
     /// Output rows, each padded to the input stride (in V8s), zero beyond n_in.
@@ -48,12 +51,15 @@ pub(super) struct Net {
 
 impl Net {
     /// Pack theta (flat layout of [`crate::policy`], converted to f32 with clamping)
-    /// for `sizes` = [n_0, hidden.., n_out].
-    pub(super) fn new(sizes: &[usize], theta: &[f64]) -> Self {
+    /// for `sizes` = [n_0, hidden.., n_out], and size `bufs` (one activation buffer
+    /// per layer) for `lanes` trajectories.
+    pub(super) fn pack(&mut self, sizes: &[usize], theta: &[f64], lanes: usize, bufs: &mut Vec<Vec<V8>>) {
         let f = |t: f64| t.clamp(-f32::MAX as f64, f32::MAX as f64) as f32;
         let n_layers = sizes.len() - 1;
-        let mut strides = vec![sizes[0].div_ceil(8)];
-        let mut hidden = Vec::with_capacity(n_layers - 1);
+        assert_eq!(sizes[n_layers], 2, "the nav policy has two outputs");
+        self.strides.clear();
+        self.strides.push(sizes[0].div_ceil(8));
+        self.hidden.resize_with(n_layers - 1, Hidden::default);
         let mut offset = 0;
         for (k, pair) in sizes.windows(2).enumerate() {
             let (n_in, n_out) = (pair[0], pair[1]);
@@ -62,35 +68,34 @@ impl Net {
             offset += n_in * n_out + n_out;
             if k + 1 < n_layers {
                 let tiles = n_out.div_ceil(TILE);
-                let mut wt = vec![[ZERO; 4]; tiles * n_in];
-                let mut bt = vec![[ZERO; 4]; tiles];
+                let layer = &mut self.hidden[k];
+                layer.n_in = n_in;
+                refill(&mut layer.w, [ZERO; 4], tiles * n_in);
+                refill(&mut layer.b, [ZERO; 4], tiles);
                 for o in 0..n_out {
                     let (t, v, l) = (o / TILE, (o % TILE) / 8, o % 8);
                     for i in 0..n_in {
-                        wt[t * n_in + i][v].0[l] = f(w[o * n_in + i]);
+                        layer.w[t * n_in + i][v].0[l] = f(w[o * n_in + i]);
                     }
-                    bt[t][v].0[l] = f(b[o]);
+                    layer.b[t][v].0[l] = f(b[o]);
                 }
-                hidden.push(Hidden { n_in, w: wt, b: bt });
-                strides.push(tiles * 4);
+                self.strides.push(tiles * 4);
             } else {
-                assert_eq!(n_out, 2, "the nav policy has two outputs");
-                let stride = strides[k];
-                let mut ow = vec![ZERO; n_out * stride];
+                let stride = self.strides[k];
+                refill(&mut self.out_w, ZERO, n_out * stride);
                 for o in 0..n_out {
                     for i in 0..n_in {
-                        ow[o * stride + i / 8].0[i % 8] = f(w[o * n_in + i]);
+                        self.out_w[o * stride + i / 8].0[i % 8] = f(w[o * n_in + i]);
                     }
                 }
-                return Self { hidden, out_w: ow, out_b: b.iter().map(|&t| f(t)).collect(), strides };
+                self.out_b.clear();
+                self.out_b.extend(b.iter().map(|&t| f(t)));
             }
         }
-        unreachable!("sizes has at least two entries")
-    }
-
-    /// Activation buffers for up to `lanes` trajectories.
-    pub(super) fn buffers(&self, lanes: usize) -> Vec<Vec<V8>> {
-        self.strides.iter().map(|&s| vec![ZERO; s * lanes]).collect()
+        bufs.resize_with(self.strides.len(), Vec::new);
+        for (buf, &stride) in bufs.iter_mut().zip(&self.strides) {
+            refill(buf, ZERO, stride * lanes);
+        }
     }
 
     /// Stride (in V8s) of the input vectors in `buffers()[0]`.
@@ -177,6 +182,12 @@ impl Net {
             t += 2;
         }
     }
+}
+
+/// `v` = `len` copies of `value`, reusing its allocation.
+fn refill<T: Copy>(v: &mut Vec<T>, value: T, len: usize) {
+    v.clear();
+    v.resize(len, value);
 }
 
 /// The f32 view of a slice of V8.
