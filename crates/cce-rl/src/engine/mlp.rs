@@ -72,12 +72,16 @@ impl Net {
                 layer.n_in = n_in;
                 refill(&mut layer.w, [ZERO; 4], tiles * n_in);
                 refill(&mut layer.b, [ZERO; 4], tiles);
-                for o in 0..n_out {
-                    let (t, v, l) = (o / TILE, (o % TILE) / 8, o % 8);
-                    for i in 0..n_in {
-                        layer.w[t * n_in + i][v].0[l] = f(w[o * n_in + i]);
+                // Weight (o, i) goes to f32 number (t n_in + i) 32 + r of the packed
+                // layer, where o = 32 t + r.
+                let (dst, bias) = (flat_tiles(&mut layer.w), flat_tiles(&mut layer.b));
+                for (o, (row, &b_o)) in w.chunks_exact(n_in).zip(b).enumerate() {
+                    let (t, r) = (o / TILE, o % TILE);
+                    let block = &mut dst[t * n_in * TILE + r..(t + 1) * n_in * TILE];
+                    for (cell, &x) in block.iter_mut().step_by(TILE).zip(row) {
+                        *cell = f(x);
                     }
-                    layer.b[t][v].0[l] = f(b[o]);
+                    bias[o] = f(b_o);
                 }
                 self.strides.push(tiles * 4);
             } else {
@@ -188,6 +192,12 @@ impl Net {
 fn refill<T: Copy>(v: &mut Vec<T>, value: T, len: usize) {
     v.clear();
     v.resize(len, value);
+}
+
+/// The f32 view of a slice of tiles.
+fn flat_tiles(v: &mut [[V8; 4]]) -> &mut [f32] {
+    // SAFETY: [V8; 4] is 32 contiguous f32s (V8 is repr(C) around [f32; 8], size 32).
+    unsafe { std::slice::from_raw_parts_mut(v.as_mut_ptr().cast::<f32>(), v.len() * TILE) }
 }
 
 /// The f32 view of a slice of V8.
