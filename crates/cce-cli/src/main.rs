@@ -137,6 +137,19 @@ enum Bench {
         #[arg(long)]
         threads: Option<usize>,
     },
+    /// Whole CCE iterations on experiment 1 with the defaults (n = 100, M = 10), each
+    /// split into sampling, rollout and update.
+    Iteration {
+        /// Timed iterations (after one warm-up).
+        #[arg(long, default_value_t = 20)]
+        iterations: u64,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
 }
 
 #[derive(clap::Args, Clone)]
@@ -296,6 +309,39 @@ fn dispatch(cli: Cli) -> Result<()> {
                     r.seconds * 1e3,
                     r.threads,
                     r.path
+                );
+            }
+            Ok(())
+        }
+        Command::Bench { what: Bench::Iteration { iterations, json, threads } } => {
+            set_threads(threads)?;
+            if iterations == 0 {
+                bail!("--iterations must be at least 1");
+            }
+            let r = cce_rl::bench::iteration(iterations, 0)?;
+            let total = r.sampling + r.rollout + r.update;
+            if json {
+                let value = serde_json::json!({
+                    "iterations": r.iterations, "policies": r.policies, "trajectories": r.trajectories,
+                    "dim": r.dim, "sampling_seconds": r.sampling, "rollout_seconds": r.rollout,
+                    "update_seconds": r.update, "path": r.path, "threads": r.threads,
+                });
+                println!("{value}");
+            } else {
+                let pct = |x: f64| 100.0 * x / total;
+                println!(
+                    "one CCE iteration: {:.2} ms = sampling {:.2} ms ({:.0}%) + rollout {:.2} ms ({:.0}%) + update {:.2} ms ({:.0}%)",
+                    total * 1e3,
+                    r.sampling * 1e3,
+                    pct(r.sampling),
+                    r.rollout * 1e3,
+                    pct(r.rollout),
+                    r.update * 1e3,
+                    pct(r.update)
+                );
+                println!(
+                    "  ({} policies x {} trajectories, dim {}, mean of {} iterations; {} threads; kernel {})",
+                    r.policies, r.trajectories, r.dim, r.iterations, r.threads, r.path
                 );
             }
             Ok(())

@@ -285,6 +285,19 @@ fn bench_rollout_prints_json() {
     assert_eq!(v["policies"], 20);
 }
 
+#[test]
+fn bench_iteration_splits_an_iteration() {
+    let out = run_ok(&["bench", "iteration", "--iterations", "1", "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(
+        (v["policies"].as_u64(), v["trajectories"].as_u64(), v["dim"].as_u64()),
+        (Some(100), Some(10), Some(1142))
+    );
+    for phase in ["sampling_seconds", "rollout_seconds", "update_seconds"] {
+        assert!(v[phase].as_f64().unwrap() > 0.0, "{phase}: {}", v[phase]);
+    }
+}
+
 /// The gradient baselines run from the same experiment files and write the same files.
 #[test]
 fn baselines_write_the_same_outputs() {
