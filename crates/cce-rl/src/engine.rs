@@ -5,8 +5,10 @@
 //! 8 for a short tail), and each operation is a tiny `#[inline(always)]` loop over the
 //! lanes that LLVM turns into SIMD code. The MLP instead runs trajectory by trajectory,
 //! vectorised over hidden units (see `engine/mlp.rs`): the policy's weights are packed once per
-//! call, transposed and padded to tiles of 32 units, and two trajectories share each
-//! loaded weight vector, so no lane is wasted whatever M. Functionals accumulate in f64.
+//! call (into a [`Scratch`] reused across policies), transposed and padded to tiles of 32
+//! units, and two trajectories share each loaded weight vector, so no lane is wasted
+//! whatever M; each layer's tanh then runs as a pass of its own over its pre-activations.
+//! Functionals accumulate in f64. Figures, and what bounds them: `docs/performance.md`.
 //!
 //! Differences from the f64 [`crate::reference`] rollout, all bounded by tests:
 //! - tanh is a rational approximation ([`tanh_approx`], |error| < 1e-6);
@@ -18,8 +20,9 @@
 //!   boundary, the sensing radius, a reward band) can therefore switch an indicator.
 //!
 //! Dispatch: on x86-64 with AVX2 and FMA (checked at run time) the kernel is compiled
-//! with those features and fused multiply-adds; elsewhere a portable build without
-//! `mul_add` (which would be a libm call there). [`path`] says which runs.
+//! with those features and fused multiply-adds (and the tanh pass is written with AVX2
+//! intrinsics); elsewhere a portable build without `mul_add` (which would be a libm call
+//! there). [`path`] says which runs.
 
 use crate::functional::LinearForm;
 use crate::nav::{NavConfig, State};
