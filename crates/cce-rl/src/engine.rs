@@ -31,7 +31,9 @@ mod accumulate;
 mod approx;
 mod mlp;
 use accumulate::Accumulators;
-use approx::{activate, cos_sin_with, Arith, Fused, Lane, Plain};
+#[cfg(target_arch = "x86_64")]
+use approx::Fused;
+use approx::{activate, cos_sin_with, Arith, Lane, Plain};
 pub use approx::{cos_sin_small, tanh_approx, tanh_lanes_fast};
 use mlp::{Net, V8};
 
@@ -127,98 +129,42 @@ fn nav_returns_on(
     {
         if !portable && has_avx2_fma() {
             // SAFETY: the CPU supports AVX2 and FMA (checked just above).
-            unsafe { returns_avx2(model, &consts, net, bufs, starts, out) };
+            unsafe { chunks(chunk_avx2::<16>, chunk_avx2::<8>, model, &consts, net, bufs, starts, out) };
             return;
         }
     }
-    returns_generic::<Plain>(model, &consts, net, bufs, starts, out);
+    // SAFETY: the portable kernels need no CPU feature.
+    unsafe { chunks(chunk::<Plain, 16>, chunk::<Plain, 8>, model, &consts, net, bufs, starts, out) };
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-unsafe fn returns_avx2(
+/// One kernel: [`chunk`] for one arithmetic and lane count L.
+type ChunkFn = unsafe fn(&NavModel, &Consts, &Net, &mut [Vec<V8>], &[State], &mut Vec<Returns>);
+
+/// The start states in chunks of up to 16 trajectories: `wide` (16 lanes) runs chunks of
+/// 9..=16 and `narrow` (8 lanes) shorter ones. 16 lanes for M = 10 leave 6 idle, but
+/// measured faster than 8 + 4 lanes or 12 lanes (`docs/performance.md`).
+///
+/// # Safety
+/// The CPU must support what the two kernels are compiled for.
+#[allow(clippy::too_many_arguments)]
+unsafe fn chunks(
+    wide: ChunkFn,
+    narrow: ChunkFn,
     model: &NavModel,
     consts: &Consts,
-    w: &Net,
+    net: &Net,
     bufs: &mut [Vec<V8>],
     starts: &[State],
     out: &mut Vec<Returns>,
 ) {
-    returns_generic::<Fused>(model, consts, w, bufs, starts, out);
-}
-
-#[inline(always)]
-fn returns_generic<A: Arith + Chunk>(
-    model: &NavModel,
-    consts: &Consts,
-    w: &Net,
-    bufs: &mut [Vec<V8>],
-    starts: &[State],
-    out: &mut Vec<Returns>,
-) {
-    let mut rest = starts;
-    while !rest.is_empty() {
-        let take = rest.len().min(16);
-        let run = &rest[..take];
-        // A chunk of 16 lanes for 9..=16 trajectories: measured faster for M = 10 than
-        // 8 + 4 lanes or 12 lanes, although lanes are wasted.
-        if take > 8 {
-            A::chunk::<16>(model, consts, w, bufs, run, out);
-        } else {
-            A::chunk::<8>(model, consts, w, bufs, run, out);
-        }
-        rest = &rest[take..];
+    for run in starts.chunks(16) {
+        let kernel = if run.len() > 8 { wide } else { narrow };
+        kernel(model, consts, net, bufs, run, out);
     }
 }
 
-/// How a path runs one chunk of up to L trajectories. On the AVX2 path each L is
-/// compiled as a function of its own (`chunk_avx2`): inlined together into one, the
-/// kernels for 16 and 8 lanes came out measurably slower.
-trait Chunk {
-    fn chunk<const L: usize>(
-        model: &NavModel,
-        c: &Consts,
-        net: &Net,
-        bufs: &mut [Vec<V8>],
-        starts: &[State],
-        out: &mut Vec<Returns>,
-    );
-}
-
-impl Chunk for Plain {
-    fn chunk<const L: usize>(
-        model: &NavModel,
-        c: &Consts,
-        net: &Net,
-        bufs: &mut [Vec<V8>],
-        starts: &[State],
-        out: &mut Vec<Returns>,
-    ) {
-        chunk::<Plain, L>(model, c, net, bufs, starts, out);
-    }
-}
-
-impl Chunk for Fused {
-    #[inline(always)]
-    fn chunk<const L: usize>(
-        model: &NavModel,
-        c: &Consts,
-        net: &Net,
-        bufs: &mut [Vec<V8>],
-        starts: &[State],
-        out: &mut Vec<Returns>,
-    ) {
-        // SAFETY: `Fused` runs only where AVX2 and FMA were detected.
-        #[cfg(target_arch = "x86_64")]
-        unsafe {
-            chunk_avx2::<L>(model, c, net, bufs, starts, out)
-        }
-        #[cfg(not(target_arch = "x86_64"))]
-        chunk::<Fused, L>(model, c, net, bufs, starts, out);
-    }
-}
-
-/// One chunk on the AVX2+FMA path.
+/// One chunk on the AVX2+FMA path, compiled as a function of its own for each L
+/// (inlined together into one caller, the kernels for 16 and 8 lanes came out slower).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 #[inline(never)]
