@@ -140,8 +140,8 @@ fn nav_returns_on(
 /// One kernel: [`chunk`] for one arithmetic and lane count L.
 type ChunkFn = unsafe fn(&NavModel, &Consts, &Net, &mut [Vec<V8>], &[State], &mut Vec<Returns>);
 
-/// The start states in chunks of up to 16 trajectories: `wide` (16 lanes) runs chunks of
-/// 9..=16 and `narrow` (8 lanes) shorter ones. 16 lanes for M = 10 leave 6 idle, but
+/// The start states in chunks of up to [`LANES`] = 16 trajectories: `wide` (16 lanes) runs
+/// chunks of 9..=16 and `narrow` (8 lanes) shorter ones. 16 lanes for M = 10 leave 6 idle, but
 /// measured faster than 8 + 4 lanes or 12 lanes (`docs/performance.md`).
 ///
 /// # Safety
@@ -157,7 +157,7 @@ unsafe fn chunks(
     starts: &[State],
     out: &mut Vec<Returns>,
 ) {
-    for run in starts.chunks(16) {
+    for run in starts.chunks(LANES) {
         let kernel = if run.len() > 8 { wide } else { narrow };
         kernel(model, consts, net, bufs, run, out);
     }

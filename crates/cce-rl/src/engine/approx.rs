@@ -3,7 +3,6 @@
 //! |w| <= pi/2 (Taylor polynomials), with tested error bounds.
 
 use super::has_avx2_fma;
-use super::mlp::{Net, V8};
 
 /// Multiply-add (fused or not), lane-wise division and horizontal sums.
 pub(super) trait Arith {
@@ -14,8 +13,6 @@ pub(super) trait Arith {
     fn reduce4(a: &[[f32; 8]; 4]) -> [f32; 4];
     /// tanh of every lane of every vector, in place.
     fn tanh_vectors(v: &mut [[f32; 8]]);
-    /// [`Net::hidden_layers_with`] on this path.
-    fn hidden_layers(net: &Net, bufs: &mut [Vec<V8>], n: usize);
 }
 
 /// `vhaddps` of two vectors: pairwise sums, interleaved per 128-bit half.
@@ -73,10 +70,6 @@ impl Arith for Fused {
         // SAFETY: as above, `Fused` runs only where AVX2 and FMA were detected.
         unsafe { tanh_vectors_avx2(v) }
     }
-    #[inline(always)]
-    fn hidden_layers(net: &Net, bufs: &mut [Vec<V8>], n: usize) {
-        net.hidden_layers_with::<Fused>(bufs, n);
-    }
 }
 
 /// A loop of its own (not inlined into the kernel, where it would share the 16 ymm
@@ -129,10 +122,6 @@ impl Arith for Plain {
         for x in v {
             *x = activate::<Plain, 8>(*x, true);
         }
-    }
-    #[inline(always)]
-    fn hidden_layers(net: &Net, bufs: &mut [Vec<V8>], n: usize) {
-        net.hidden_layers_with::<Plain>(bufs, n);
     }
 }
 

@@ -37,8 +37,8 @@ struct Hidden {
     b: Vec<[V8; 4]>,
 }
 
-/// The packed network, with its activation buffers. [`Net::pack`] refills it for the
-/// next policy without allocating (once it has seen the shape).
+/// The packed network. [`Net::pack`] refills it (and sizes the activation buffers) for
+/// the next policy without allocating, once it has seen the shape.
 #[derive(Default)]
 pub(super) struct Net {
     hidden: Vec<Hidden>,
@@ -102,7 +102,7 @@ impl Net {
         }
     }
 
-    /// Stride (in V8s) of the input vectors in `buffers()[0]`.
+    /// Stride (in V8s) of the input vectors in the first activation buffer.
     pub(super) fn input_stride(&self) -> usize {
         self.strides[0]
     }
@@ -116,13 +116,13 @@ impl Net {
         n: usize,
         out: &mut [[f32; L]],
     ) {
-        A::hidden_layers(self, bufs, n);
+        self.hidden_layers::<A>(bufs, n);
         self.output_layer::<A, L>(bufs, n, out);
     }
 
     /// The hidden layers, tanh included: `bufs[k + 1]` from `bufs[k]`.
     #[inline(always)]
-    pub(super) fn hidden_layers_with<A: Arith>(&self, bufs: &mut [Vec<V8>], n: usize) {
+    fn hidden_layers<A: Arith>(&self, bufs: &mut [Vec<V8>], n: usize) {
         for (k, layer) in self.hidden.iter().enumerate() {
             let (before, after) = bufs.split_at_mut(k + 1);
             let (input, output) = (&before[k][..], &mut after[0][..]);
