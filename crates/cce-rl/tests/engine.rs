@@ -25,6 +25,49 @@ fn margin(world: &NavConfig, t: &Trajectory) -> f64 {
     m
 }
 
+/// The tally of comparisons of both kernels with the reference rollout.
+#[derive(Default)]
+struct Agreement {
+    compared: usize,
+    skipped: usize,
+    worst: f64,
+}
+
+impl Agreement {
+    /// Both kernels against the reference on `starts`: J and Z agree to 2e-3 on every
+    /// trajectory that stays 1e-3 away from all thresholds (the others are counted).
+    fn check(&mut self, model: &NavModel, arch: &Architecture, theta: &[f64], starts: &[State], what: &str) {
+        let (mut out, mut portable) = (Vec::new(), Vec::new());
+        nav_returns(model, theta, starts, &mut out);
+        nav_returns_portable(model, theta, starts, &mut portable);
+        assert_eq!((out.len(), portable.len()), (starts.len(), starts.len()));
+        for ((s, r), q) in starts.iter().zip(&out).zip(&portable) {
+            let t = rollout(model.world, arch, theta, *s, model.objective, model.cost);
+            if margin(model.world, &t) < 1e-3 {
+                self.skipped += 1;
+                continue;
+            }
+            self.compared += 1;
+            for (name, e) in [("dispatched", r), ("portable", q)] {
+                let err = (e.j - t.j).abs().max((e.z - t.z).abs());
+                self.worst = self.worst.max(err);
+                assert!(err < 2e-3, "{what}, {name} kernel: {e:?} vs reference ({}, {})", t.j, t.z);
+            }
+        }
+    }
+
+    /// Near-threshold trajectories must be a small minority.
+    fn finish(&self) {
+        let Agreement { compared, skipped, worst } = self;
+        println!("compared {compared}, skipped {skipped} near thresholds, worst |error| {worst:e}");
+        assert!(
+            skipped * 10 < *compared,
+            "too many near-threshold trajectories: {skipped} of {}",
+            compared + skipped
+        );
+    }
+}
+
 /// Random policies (Glorot init and Gaussian perturbations of it, to get varied
 /// behaviour), M in {5, 10, 13, 20} (lane groups of 8 and 16 and tails), every
 /// experiment's functionals: J and Z agree to 2e-3 on every trajectory that stays
@@ -34,7 +77,7 @@ fn margin(world: &NavConfig, t: &Trajectory) -> f64 {
 fn batched_engine_matches_the_reference_rollout() {
     let arch = Architecture::mlp(4, &[30, 30], 2);
     let sizes = [4usize, 30, 30, 2];
-    let (mut compared, mut skipped, mut worst) = (0usize, 0usize, 0.0f64);
+    let mut agreement = Agreement::default();
     let noise = Normal::new(0.0, 0.5).unwrap();
     for experiment in 1..=4 {
         let config = TaskConfig::nav_experiment(experiment).unwrap();
@@ -46,38 +89,11 @@ fn batched_engine_matches_the_reference_rollout() {
             theta.iter_mut().for_each(|t| *t += noise.sample(&mut rng));
             let m = [5, 10, 13, 20][p as usize % 4];
             let starts: Vec<State> = (0..m).map(|_| world.start_state(&mut rng)).collect();
-            let (mut out, mut portable) = (Vec::new(), Vec::new());
             let model = NavModel { world, sizes: &sizes, objective: &objective, cost: &cost };
-            nav_returns(&model, &theta, &starts, &mut out);
-            nav_returns_portable(&model, &theta, &starts, &mut portable);
-            assert_eq!(out.len(), m);
-            assert_eq!(portable.len(), m);
-            for ((s, r), q) in starts.iter().zip(&out).zip(&portable) {
-                let t = rollout(world, &arch, &theta, *s, &objective, &cost);
-                if margin(world, &t) < 1e-3 {
-                    skipped += 1;
-                    continue;
-                }
-                compared += 1;
-                let err = (r.j - t.j).abs().max((r.z - t.z).abs());
-                let err_portable = (q.j - t.j).abs().max((q.z - t.z).abs());
-                assert!(err_portable < 2e-3, "portable kernel: {q:?} vs reference ({}, {})", t.j, t.z);
-                worst = worst.max(err);
-                assert!(
-                    err < 2e-3,
-                    "experiment {experiment}, policy {p}: engine {r:?} vs reference ({}, {})",
-                    t.j,
-                    t.z
-                );
-            }
+            agreement.check(&model, &arch, &theta, &starts, &format!("experiment {experiment}, policy {p}"));
         }
     }
-    println!("compared {compared}, skipped {skipped} near thresholds, worst |error| {worst:e}");
-    assert!(
-        skipped * 10 < compared,
-        "too many near-threshold trajectories: {skipped} of {}",
-        compared + skipped
-    );
+    agreement.finish();
 }
 
 /// Functionals not in Table 1 (a fifth experiment from a config file): add, scale,
@@ -140,7 +156,7 @@ fn other_mlp_shapes_match_the_reference_rollout() {
     let config = TaskConfig::nav_experiment(1).unwrap();
     let cce_rl::ScenarioConfig::Nav { world, objective, cost, .. } = &config.scenario else { panic!() };
     let (objective, cost) = (objective.check().unwrap(), cost.check().unwrap());
-    let (mut compared, mut skipped) = (0usize, 0usize);
+    let mut agreement = Agreement::default();
     let noise = Normal::new(0.0, 0.3).unwrap();
     let shapes: [&[usize]; 6] = [&[], &[7], &[32], &[40, 33], &[64], &[9, 30, 17]];
     for (k, hidden) in shapes.iter().enumerate() {
@@ -153,28 +169,8 @@ fn other_mlp_shapes_match_the_reference_rollout() {
             let m = [3, 10, 16, 21][p as usize];
             let starts: Vec<State> = (0..m).map(|_| world.start_state(&mut rng)).collect();
             let model = NavModel { world, sizes: &sizes, objective: &objective, cost: &cost };
-            let (mut out, mut portable) = (Vec::new(), Vec::new());
-            nav_returns(&model, &theta, &starts, &mut out);
-            nav_returns_portable(&model, &theta, &starts, &mut portable);
-            assert_eq!((out.len(), portable.len()), (m, m));
-            for ((s, r), q) in starts.iter().zip(&out).zip(&portable) {
-                let t = rollout(world, &arch, &theta, *s, &objective, &cost);
-                if margin(world, &t) < 1e-3 {
-                    skipped += 1;
-                    continue;
-                }
-                compared += 1;
-                for (name, e) in [("dispatched", r), ("portable", q)] {
-                    let err = (e.j - t.j).abs().max((e.z - t.z).abs());
-                    assert!(err < 2e-3, "sizes {sizes:?}, policy {p}, {name}: {e:?} vs ({}, {})", t.j, t.z);
-                }
-            }
+            agreement.check(&model, &arch, &theta, &starts, &format!("sizes {sizes:?}, policy {p}"));
         }
     }
-    println!("compared {compared}, skipped {skipped} near thresholds");
-    assert!(
-        skipped * 10 < compared,
-        "too many near-threshold trajectories: {skipped} of {}",
-        compared + skipped
-    );
+    agreement.finish();
 }
