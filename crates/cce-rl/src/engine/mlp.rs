@@ -47,6 +47,8 @@ pub(super) struct Net {
     out_b: Vec<f32>,
     /// Stride (in V8s) of each activation vector: the input (obs), then each hidden layer.
     strides: Vec<usize>,
+    /// theta in f32 (the packing's source).
+    theta: Vec<f32>,
 }
 
 impl Net {
@@ -54,9 +56,13 @@ impl Net {
     /// for `sizes` = [n_0, hidden.., n_out], and size `bufs` (one activation buffer
     /// per layer) for `lanes` trajectories.
     pub(super) fn pack(&mut self, sizes: &[usize], theta: &[f64], lanes: usize, bufs: &mut Vec<Vec<V8>>) {
-        let f = |t: f64| t.clamp(-f32::MAX as f64, f32::MAX as f64) as f32;
         let n_layers = sizes.len() - 1;
         assert_eq!(sizes[n_layers], 2, "the nav policy has two outputs");
+        // First the whole of theta to f32 in one pass (it vectorises), then the
+        // transposes below are plain f32 moves.
+        self.theta.clear();
+        self.theta.extend(theta.iter().map(|&t| t.clamp(-f32::MAX as f64, f32::MAX as f64) as f32));
+        let theta = &self.theta[..];
         self.strides.clear();
         self.strides.push(sizes[0].div_ceil(8));
         self.hidden.resize_with(n_layers - 1, Hidden::default);
@@ -70,35 +76,41 @@ impl Net {
                 let tiles = n_out.div_ceil(TILE);
                 let layer = &mut self.hidden[k];
                 layer.n_in = n_in;
-                refill(&mut layer.w, [ZERO; 4], tiles * n_in);
-                refill(&mut layer.b, [ZERO; 4], tiles);
-                // Weight (o, i) goes to f32 number (t n_in + i) 32 + r of the packed
-                // layer, where o = 32 t + r.
-                let (dst, bias) = (flat_tiles(&mut layer.w), flat_tiles(&mut layer.b));
-                for (o, (row, &b_o)) in w.chunks_exact(n_in).zip(b).enumerate() {
-                    let (t, r) = (o / TILE, o % TILE);
-                    let block = &mut dst[t * n_in * TILE + r..(t + 1) * n_in * TILE];
-                    for (cell, &x) in block.iter_mut().step_by(TILE).zip(row) {
-                        *cell = f(x);
+                layer.w.resize(tiles * n_in, [ZERO; 4]);
+                layer.b.resize(tiles, [ZERO; 4]);
+                // Tile t, input i holds W[32 t + r][i] for r < 32 (zero beyond n_out), so
+                // every packed f32 is written, in order.
+                for (t, tile) in layer.w.chunks_exact_mut(n_in).enumerate() {
+                    for (i, column) in tile.iter_mut().enumerate() {
+                        for (r, cell) in flat_tiles(std::slice::from_mut(column)).iter_mut().enumerate() {
+                            let o = t * TILE + r;
+                            *cell = if o < n_out { w[o * n_in + i] } else { 0.0 };
+                        }
                     }
-                    bias[o] = f(b_o);
+                }
+                for (o, cell) in flat_tiles(&mut layer.b).iter_mut().enumerate() {
+                    *cell = b.get(o).copied().unwrap_or(0.0);
                 }
                 self.strides.push(tiles * 4);
             } else {
                 let stride = self.strides[k];
-                refill(&mut self.out_w, ZERO, n_out * stride);
-                for o in 0..n_out {
-                    for i in 0..n_in {
-                        self.out_w[o * stride + i / 8].0[i % 8] = f(w[o * n_in + i]);
-                    }
+                self.out_w.resize(n_out * stride, ZERO);
+                for (row, weights) in self.out_w.chunks_exact_mut(stride).zip(w.chunks_exact(n_in)) {
+                    let row = flat_tiles_v8(row);
+                    row[..n_in].copy_from_slice(weights);
+                    row[n_in..].fill(0.0);
                 }
                 self.out_b.clear();
-                self.out_b.extend(b.iter().map(|&t| f(t)));
+                self.out_b.extend_from_slice(b);
             }
         }
         bufs.resize_with(self.strides.len(), Vec::new);
+        // The forward pass writes every entry it reads, so a buffer of the right size
+        // needs no clearing.
         for (buf, &stride) in bufs.iter_mut().zip(&self.strides) {
-            refill(buf, ZERO, stride * lanes);
+            if buf.len() != stride * lanes {
+                refill(buf, ZERO, stride * lanes);
+            }
         }
     }
 
@@ -198,6 +210,12 @@ fn refill<T: Copy>(v: &mut Vec<T>, value: T, len: usize) {
 fn flat_tiles(v: &mut [[V8; 4]]) -> &mut [f32] {
     // SAFETY: [V8; 4] is 32 contiguous f32s (V8 is repr(C) around [f32; 8], size 32).
     unsafe { std::slice::from_raw_parts_mut(v.as_mut_ptr().cast::<f32>(), v.len() * TILE) }
+}
+
+/// The mutable f32 view of a slice of V8.
+fn flat_tiles_v8(v: &mut [V8]) -> &mut [f32] {
+    // SAFETY: V8 is repr(C) around [f32; 8] (size 32, no padding).
+    unsafe { std::slice::from_raw_parts_mut(v.as_mut_ptr().cast::<f32>(), v.len() * 8) }
 }
 
 /// The f32 view of a slice of V8.
