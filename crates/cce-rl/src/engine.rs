@@ -1,13 +1,16 @@
-//! The batched nav rollout engine: one policy, M start states, N steps, in f32 lanes.
+//! The batched nav rollout engine: one or several policies, M start states each, N steps,
+//! in f32 lanes.
 //!
-//! The environment part of the M trajectories of one policy runs side by side as a
-//! structure of arrays: every quantity is a fixed-size lane array `[f32; L]` (L = 16, or
-//! 8 for a short tail), and each operation is a tiny `#[inline(always)]` loop over the
-//! lanes that LLVM turns into SIMD code. The MLP instead runs trajectory by trajectory,
-//! vectorised over hidden units (see `engine/mlp.rs`): the policy's weights are packed once per
-//! call (into a [`Scratch`] reused across policies), transposed and padded to tiles of 32
-//! units, and two trajectories share each loaded weight vector, so no lane is wasted
-//! whatever M; each layer's tanh then runs as a pass of its own over its pre-activations.
+//! The environment part of the trajectories runs side by side as a structure of arrays,
+//! in chunks of 16 consecutive trajectories (those of several policies when M = 10):
+//! every quantity is a fixed-size lane array `[f32; L]` (L = 16, or 8 for a short tail),
+//! and each operation is a tiny `#[inline(always)]` loop over the lanes that LLVM turns
+//! into SIMD code. The MLP instead runs trajectory by trajectory, each with its own
+//! policy's weights, vectorised over hidden units (see `engine/mlp.rs`): each policy's
+//! weights are packed once per call (into a [`Scratch`] reused across calls), transposed
+//! and padded to tiles of 32 units, and two trajectories of one policy share each loaded
+//! weight vector, so no lane is wasted whatever M; each layer's tanh then runs as a pass
+//! of its own over its pre-activations.
 //! Functionals accumulate in f64. Figures, and what bounds them: `docs/performance.md`.
 //!
 //! Differences from the f64 [`crate::reference`] rollout, all bounded by tests:
@@ -82,12 +85,13 @@ fn has_avx2_fma() -> bool {
     }
 }
 
-/// What the engine reuses from one policy to the next (the packed weights and the
+/// What the engine reuses from one call to the next (the packed weights and the
 /// activation buffers), so that evaluating a population allocates nothing per policy.
 #[derive(Default)]
 pub struct Scratch {
-    net: Net,
+    nets: Vec<Net>,
     bufs: Vec<Vec<V8>>,
+    starts: Vec<State>,
 }
 
 /// (J, Z) for each start state under the policy theta (flat layout of
@@ -105,61 +109,116 @@ pub fn nav_returns_with(
     out: &mut Vec<Returns>,
     scratch: &mut Scratch,
 ) {
-    nav_returns_on(model, theta, starts, out, scratch, false);
+    nav_returns_batch(model, &[(theta, starts)], out, scratch);
+}
+
+/// [`nav_returns`] of several policies at once, each with its own start states: the
+/// returns of policy k's start states follow those of policy k - 1 in `out`. The
+/// trajectories of consecutive policies share lane groups (with M = 10, one policy
+/// alone leaves 6 of 16 lanes idle), and every trajectory's result is the same as
+/// from [`nav_returns`] alone.
+pub fn nav_returns_batch(
+    model: &NavModel,
+    policies: &[(&[f64], &[State])],
+    out: &mut Vec<Returns>,
+    scratch: &mut Scratch,
+) {
+    nav_returns_on(model, policies, out, scratch, false);
 }
 
 /// [`nav_returns`] on the portable kernel whatever the CPU (for tests and comparisons).
 pub fn nav_returns_portable(model: &NavModel, theta: &[f64], starts: &[State], out: &mut Vec<Returns>) {
-    nav_returns_on(model, theta, starts, out, &mut Scratch::default(), true);
+    nav_returns_on(model, &[(theta, starts)], out, &mut Scratch::default(), true);
 }
 
 fn nav_returns_on(
     model: &NavModel,
-    theta: &[f64],
-    starts: &[State],
+    policies: &[(&[f64], &[State])],
     out: &mut Vec<Returns>,
     scratch: &mut Scratch,
     portable: bool,
 ) {
     out.clear();
-    let Scratch { net, bufs } = scratch;
-    net.pack(model.sizes, theta, LANES, bufs);
+    let Scratch { nets, bufs, starts } = scratch;
+    if nets.len() < policies.len() {
+        nets.resize_with(policies.len(), Net::default);
+    }
+    starts.clear();
+    let mut owners = Vec::with_capacity(policies.len());
+    for (k, ((theta, own), net)) in policies.iter().zip(nets.iter_mut()).enumerate() {
+        net.pack(model.sizes, theta);
+        starts.extend_from_slice(own);
+        owners.push((k, own.len()));
+    }
+    let Some(first) = nets.first() else { return };
+    first.size_buffers(LANES, bufs);
     let consts = Consts::new(model.world);
+    let batch = Batch { nets: &nets[..], owners: &owners, starts: &starts[..] };
     #[cfg(target_arch = "x86_64")]
     {
         if !portable && has_avx2_fma() {
             // SAFETY: the CPU supports AVX2 and FMA (checked just above).
-            unsafe { chunks(chunk_avx2::<16>, chunk_avx2::<8>, model, &consts, net, bufs, starts, out) };
+            unsafe { chunks(chunk_avx2::<16>, chunk_avx2::<8>, model, &consts, &batch, bufs, out) };
             return;
         }
     }
     // SAFETY: the portable kernels need no CPU feature.
-    unsafe { chunks(chunk::<Plain, 16>, chunk::<Plain, 8>, model, &consts, net, bufs, starts, out) };
+    unsafe { chunks(chunk::<Plain, 16>, chunk::<Plain, 8>, model, &consts, &batch, bufs, out) };
+}
+
+/// The trajectories of a batch: `starts` is the concatenation of the policies' start
+/// states, `owners[k] = (net index, count)` the runs of them that belong to one policy.
+struct Batch<'a> {
+    nets: &'a [Net],
+    owners: &'a [(usize, usize)],
+    starts: &'a [State],
+}
+
+/// A run of consecutive lanes of one chunk that belong to one policy.
+#[derive(Clone, Copy)]
+struct Segment {
+    net: usize,
+    from: usize,
+    to: usize,
 }
 
 /// One kernel: [`chunk`] for one arithmetic and lane count L.
-type ChunkFn = unsafe fn(&NavModel, &Consts, &Net, &mut [Vec<V8>], &[State], &mut Vec<Returns>);
+type ChunkFn = unsafe fn(&NavModel, &Consts, &[Net], &[Segment], &mut [Vec<V8>], &[State], &mut Vec<Returns>);
 
-/// The start states in chunks of up to [`LANES`] = 16 trajectories: `wide` (16 lanes) runs
-/// chunks of 9..=16 and `narrow` (8 lanes) shorter ones. 16 lanes for M = 10 leave 6 idle, but
-/// measured faster than 8 + 4 lanes or 12 lanes (`docs/performance.md`).
+/// The batch's start states in chunks of up to [`LANES`] = 16 trajectories, across policy
+/// boundaries: `wide` (16 lanes) runs chunks of 9..=16 and `narrow` (8 lanes) shorter ones.
 ///
 /// # Safety
 /// The CPU must support what the two kernels are compiled for.
-#[allow(clippy::too_many_arguments)]
 unsafe fn chunks(
     wide: ChunkFn,
     narrow: ChunkFn,
     model: &NavModel,
     consts: &Consts,
-    net: &Net,
+    batch: &Batch,
     bufs: &mut [Vec<V8>],
-    starts: &[State],
     out: &mut Vec<Returns>,
 ) {
-    for run in starts.chunks(LANES) {
+    // Which policy owns each start state, as (owner run, offset) walked along.
+    let mut owner = 0;
+    let mut used = 0;
+    let mut segments = Vec::with_capacity(LANES);
+    for run in batch.starts.chunks(LANES) {
+        segments.clear();
+        let mut lane = 0;
+        while lane < run.len() {
+            while used == batch.owners[owner].1 {
+                owner += 1;
+                used = 0;
+            }
+            let (net, count) = batch.owners[owner];
+            let take = (count - used).min(run.len() - lane);
+            segments.push(Segment { net, from: lane, to: lane + take });
+            lane += take;
+            used += take;
+        }
         let kernel = if run.len() > 8 { wide } else { narrow };
-        kernel(model, consts, net, bufs, run, out);
+        kernel(model, consts, batch.nets, &segments, bufs, run, out);
     }
 }
 
@@ -171,12 +230,13 @@ unsafe fn chunks(
 unsafe fn chunk_avx2<const L: usize>(
     model: &NavModel,
     c: &Consts,
-    net: &Net,
+    nets: &[Net],
+    segments: &[Segment],
     bufs: &mut [Vec<V8>],
     starts: &[State],
     out: &mut Vec<Returns>,
 ) {
-    chunk::<Fused, L>(model, c, net, bufs, starts, out);
+    chunk::<Fused, L>(model, c, nets, segments, bufs, starts, out);
 }
 
 /// The world's constants in f32.
@@ -236,7 +296,8 @@ fn geometry<A: Arith, const L: usize>(
 fn chunk<A: Arith, const L: usize>(
     model: &NavModel,
     c: &Consts,
-    net: &Net,
+    nets: &[Net],
+    segments: &[Segment],
     bufs: &mut [Vec<V8>],
     starts: &[State],
     out: &mut Vec<Returns>,
@@ -270,15 +331,18 @@ fn chunk<A: Arith, const L: usize>(
                 obs[3][l] = -hs[l];
             }
         }
-        // The MLP, trajectory by trajectory (vectorised over hidden units).
-        let si = net.input_stride();
+        // The MLP, trajectory by trajectory (vectorised over hidden units), each with
+        // its own policy's net.
+        let si = nets[0].input_stride();
         for (t, v) in bufs[0].chunks_exact_mut(si).take(n).enumerate() {
             for (k, o) in obs.iter().enumerate() {
                 v[k / 8].0[k % 8] = o[t];
             }
         }
         let mut u = [[0.0f32; L]; 2];
-        net.forward::<A, L>(bufs, n, &mut u);
+        for seg in segments {
+            nets[seg.net].forward::<A, L>(bufs, seg.from, seg.to, &mut u);
+        }
         let u = [activate::<A, L>(u[0], true), activate::<A, L>(u[1], true)];
         // The unicycle step, in three lane loops without branches (so that they vectorise).
         let (mut v, mut w, mut cw, mut sw) = ([0.0f32; L], [0.0f32; L], [0.0f32; L], [0.0f32; L]);

@@ -12,7 +12,7 @@
 //! [`TaskConfig::nav_experiment`] gives Table 1 of nav.md; a config file can write any
 //! other combination of [`Functional`]s.
 
-use crate::engine::{nav_returns_with, NavModel, Returns, Scratch};
+use crate::engine::{nav_returns_batch, nav_returns_with, NavModel, Returns, Scratch};
 use crate::episode::Episode;
 use crate::functional::{Functional, FunctionalError, LinearForm};
 use crate::lqr::{LqrConfig, LqrError};
@@ -388,6 +388,42 @@ impl Task {
         self.returns_into(theta, seed, self.config.trajectories, buffers)?;
         self.aggregate(&buffers.returns)
     }
+
+    /// [`Self::evaluate_with`] of consecutive policies (rows of `thetas`, of length
+    /// `dim`), on nav in one engine call, so that their trajectories share lane groups.
+    fn evaluate_group(
+        &self,
+        thetas: &[f64],
+        dim: usize,
+        seeds: &[u64],
+        buffers: &mut Buffers,
+    ) -> Result<Vec<Evaluation>, TaskError> {
+        let Kind::Nav { world, sizes, objective, cost } = &self.kind else {
+            return thetas
+                .chunks_exact(dim)
+                .zip(seeds)
+                .map(|(t, &s)| self.evaluate_with(t, s, buffers))
+                .collect();
+        };
+        let m = self.config.trajectories;
+        let Buffers { returns, starts, engine } = buffers;
+        starts.clear();
+        for (theta, &seed) in thetas.chunks_exact(dim).zip(seeds) {
+            self.check_theta(theta)?;
+            extend_start_states(world, seed, m, starts);
+        }
+        let policies: Vec<(&[f64], &[State])> =
+            thetas.chunks_exact(dim).zip(starts.chunks_exact(m)).collect();
+        nav_returns_batch(&NavModel { world, sizes, objective, cost }, &policies, returns, engine);
+        returns.chunks_exact(m).map(|r| self.aggregate(r)).collect()
+    }
+}
+
+/// Policies per engine call in [`Task::evaluate_population`]: up to 8 (so that the
+/// trajectories of several policies fill the engine's lane groups), fewer when that
+/// would leave under 8 calls per thread to balance the load.
+fn group_size(policies: usize, threads: usize) -> usize {
+    (policies / (8 * threads.max(1))).clamp(1, 8)
 }
 
 /// What one worker reuses from one policy to the next.
@@ -400,8 +436,13 @@ struct Buffers {
 
 /// `starts` = the first `count` start states of `seed`'s stream.
 fn fill_start_states(world: &NavConfig, seed: u64, count: usize, starts: &mut Vec<State>) {
-    let mut rng = stream(seed, Purpose::User, START_STREAM, 0);
     starts.clear();
+    extend_start_states(world, seed, count, starts);
+}
+
+/// Append the first `count` start states of `seed`'s stream to `starts`.
+fn extend_start_states(world: &NavConfig, seed: u64, count: usize, starts: &mut Vec<State>) {
+    let mut rng = stream(seed, Purpose::User, START_STREAM, 0);
     starts.extend((0..count).map(|_| world.start_state(&mut rng)));
 }
 
@@ -414,8 +455,9 @@ impl Problem for Task {
         Ok(self.evaluate_with(theta, seed, &mut Buffers::default())?)
     }
 
-    /// The whole population, in parallel over policies (one reusable buffer per rayon
-    /// job); policy i depends only on its row and `seeds[i]`.
+    /// The whole population, in parallel over groups of policies (one reusable buffer
+    /// per rayon job); policy i depends only on its row and `seeds[i]`, not on the
+    /// grouping (hence not on the thread count).
     fn evaluate_population(
         &self,
         population: &Population,
@@ -429,12 +471,16 @@ impl Problem for Task {
             }
             .into());
         }
-        let evaluations: Result<Vec<Evaluation>, TaskError> = population
+        let dim = population.dim.max(1);
+        let group = group_size(seeds.len(), rayon::current_num_threads());
+        let evaluations: Result<Vec<Vec<Evaluation>>, TaskError> = population
             .thetas
-            .par_chunks_exact(population.dim.max(1))
-            .zip(seeds.par_iter())
-            .map_init(Buffers::default, |buffers, (theta, &seed)| self.evaluate_with(theta, seed, buffers))
+            .par_chunks(dim * group)
+            .zip(seeds.par_chunks(group))
+            .map_init(Buffers::default, |buffers, (thetas, seeds)| {
+                self.evaluate_group(thetas, dim, seeds, buffers)
+            })
             .collect();
-        Ok(evaluations?)
+        Ok(evaluations?.concat())
     }
 }

@@ -3,7 +3,7 @@
 
 use cce_core::rng::{stream, Purpose};
 use cce_core::{Population, Problem};
-use cce_rl::engine::{nav_returns, nav_returns_portable, NavModel};
+use cce_rl::engine::{nav_returns, nav_returns_batch, nav_returns_portable, NavModel, Scratch};
 use cce_rl::functional::Functional;
 use cce_rl::nav::{NavConfig, State};
 use cce_rl::reference::{rollout, Trajectory};
@@ -173,4 +173,38 @@ fn other_mlp_shapes_match_the_reference_rollout() {
         }
     }
     agreement.finish();
+}
+
+/// Several policies in one engine call (their trajectories sharing lane groups, pairs
+/// and chunks straddling policy boundaries for odd M) give exactly the returns of each
+/// policy alone, on both kernels' dispatch path, with a scratch reused across shapes.
+#[test]
+fn a_batch_of_policies_equals_each_policy_alone() {
+    let config = TaskConfig::nav_experiment(4).unwrap();
+    let cce_rl::ScenarioConfig::Nav { world, objective, cost, .. } = &config.scenario else { panic!() };
+    let (objective, cost) = (objective.check().unwrap(), cost.check().unwrap());
+    let mut scratch = Scratch::default();
+    for hidden in [&[30usize, 30][..], &[7], &[40, 33]] {
+        let arch = Architecture::mlp(4, hidden, 2);
+        let sizes: Vec<usize> = [4].iter().chain(hidden.iter()).chain([2].iter()).copied().collect();
+        let model = NavModel { world, sizes: &sizes, objective: &objective, cost: &cost };
+        for counts in [&[10usize, 10, 10][..], &[5, 13, 1, 7, 20], &[3], &[16, 16, 9]] {
+            let mut rng = stream(counts.len() as u64, Purpose::User, 12, hidden[0] as u64);
+            let thetas: Vec<Vec<f64>> = (0..counts.len()).map(|k| arch.init(k as u64 + 7)).collect();
+            let starts: Vec<Vec<State>> =
+                counts.iter().map(|&m| (0..m).map(|_| world.start_state(&mut rng)).collect()).collect();
+            let policies: Vec<(&[f64], &[State])> =
+                thetas.iter().zip(&starts).map(|(t, s)| (&t[..], &s[..])).collect();
+            let mut batch = Vec::new();
+            nav_returns_batch(&model, &policies, &mut batch, &mut scratch);
+            let mut alone = Vec::new();
+            for (theta, s) in &policies {
+                let mut out = Vec::new();
+                nav_returns(&model, theta, s, &mut out);
+                alone.extend(out);
+            }
+            assert_eq!(batch.len(), counts.iter().sum::<usize>());
+            assert_eq!(batch, alone, "hidden {hidden:?}, counts {counts:?}");
+        }
+    }
 }

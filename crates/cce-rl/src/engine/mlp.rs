@@ -53,9 +53,8 @@ pub(super) struct Net {
 
 impl Net {
     /// Pack theta (flat layout of [`crate::policy`], converted to f32 with clamping)
-    /// for `sizes` = [n_0, hidden.., n_out], and size `bufs` (one activation buffer
-    /// per layer) for `lanes` trajectories.
-    pub(super) fn pack(&mut self, sizes: &[usize], theta: &[f64], lanes: usize, bufs: &mut Vec<Vec<V8>>) {
+    /// for `sizes` = [n_0, hidden.., n_out].
+    pub(super) fn pack(&mut self, sizes: &[usize], theta: &[f64]) {
         let n_layers = sizes.len() - 1;
         assert_eq!(sizes[n_layers], 2, "the nav policy has two outputs");
         // First the whole of theta to f32 in one pass (it vectorises), then the
@@ -104,6 +103,10 @@ impl Net {
                 self.out_b.extend_from_slice(b);
             }
         }
+    }
+
+    /// Size `bufs` (one activation buffer per layer) for `lanes` trajectories.
+    pub(super) fn size_buffers(&self, lanes: usize, bufs: &mut Vec<Vec<V8>>) {
         bufs.resize_with(self.strides.len(), Vec::new);
         // The forward pass writes every entry it reads, so a buffer of the right size
         // needs no clearing.
@@ -119,29 +122,30 @@ impl Net {
         self.strides[0]
     }
 
-    /// Forward pass of trajectories 0..n whose inputs are in `bufs[0]`; the output
+    /// Forward pass of trajectories from..to whose inputs are in `bufs[0]`; the output
     /// layer's pre-activations go to `out[o][t]`.
     #[inline(always)]
     pub(super) fn forward<A: Arith, const L: usize>(
         &self,
         bufs: &mut [Vec<V8>],
-        n: usize,
+        from: usize,
+        to: usize,
         out: &mut [[f32; L]],
     ) {
-        self.hidden_layers::<A>(bufs, n);
-        self.output_layer::<A, L>(bufs, n, out);
+        self.hidden_layers::<A>(bufs, from, to);
+        self.output_layer::<A, L>(bufs, from, to, out);
     }
 
     /// The hidden layers, tanh included: `bufs[k + 1]` from `bufs[k]`.
     #[inline(always)]
-    fn hidden_layers<A: Arith>(&self, bufs: &mut [Vec<V8>], n: usize) {
+    fn hidden_layers<A: Arith>(&self, bufs: &mut [Vec<V8>], from: usize, to: usize) {
         for (k, layer) in self.hidden.iter().enumerate() {
             let (before, after) = bufs.split_at_mut(k + 1);
             let (input, output) = (&before[k][..], &mut after[0][..]);
             let (si, so) = (self.strides[k], self.strides[k + 1]);
             let tiles = so / 4;
-            let mut t = 0;
-            while t + 2 <= n {
+            let mut t = from;
+            while t + 2 <= to {
                 let x = [flat(&input[t * si..(t + 1) * si]), flat(&input[(t + 1) * si..(t + 2) * si])];
                 for tile_k in 0..tiles {
                     let w = &layer.w[tile_k * layer.n_in..(tile_k + 1) * layer.n_in];
@@ -153,7 +157,7 @@ impl Net {
                 }
                 t += 2;
             }
-            if t < n {
+            if t < to {
                 let x = [flat(&input[t * si..(t + 1) * si])];
                 for tile_k in 0..tiles {
                     let w = &layer.w[tile_k * layer.n_in..(tile_k + 1) * layer.n_in];
@@ -164,20 +168,26 @@ impl Net {
             }
             // tanh in a pass of its own over the n pre-activation vectors, one vector at
             // a time: fused into the tile loop it needs more than 16 registers and spills.
-            A::tanh_vectors(flat8(&mut output[..n * so]));
+            A::tanh_vectors(flat8(&mut output[from * so..to * so]));
         }
     }
 
     /// The output layer's pre-activations `out[o][t]` from the last hidden layer.
     #[inline(always)]
-    fn output_layer<A: Arith, const L: usize>(&self, bufs: &[Vec<V8>], n: usize, out: &mut [[f32; L]]) {
+    fn output_layer<A: Arith, const L: usize>(
+        &self,
+        bufs: &[Vec<V8>],
+        from: usize,
+        to: usize,
+        out: &mut [[f32; L]],
+    ) {
         let last = &bufs[self.hidden.len()];
         let s = self.strides[self.hidden.len()];
         let (row0, row1) = self.out_w.split_at(s);
-        let mut t = 0;
-        while t < n {
+        let mut t = from;
+        while t < to {
             // Two trajectories (the second a repeat of the first at an odd end).
-            let t1 = (t + 1).min(n - 1);
+            let t1 = (t + 1).min(to - 1);
             let (h0, h1) = (&last[t * s..(t + 1) * s], &last[t1 * s..(t1 + 1) * s]);
             let mut acc = [[0.0f32; 8]; 4];
             for (((r0, r1), x0), x1) in row0.iter().zip(row1).zip(h0).zip(h1) {
