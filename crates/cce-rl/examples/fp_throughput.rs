@@ -39,6 +39,33 @@ mod x86 {
         }};
     }
 
+    /// 12 independent FMA chains and one division chain advanced together; returns
+    /// instructions (13 per round) per ns, to show how much a division holds up the rest.
+    fn fma_with_div(n: usize) -> f64 {
+        #[target_feature(enable = "avx2,fma")]
+        unsafe fn run(n: usize) -> f32 {
+            let mut acc = [_mm256_set1_ps(0.5); 12];
+            let mut q = _mm256_set1_ps(0.5);
+            let (b, c) = (_mm256_set1_ps(0.999_999), _mm256_set1_ps(1e-7));
+            for _ in 0..n {
+                for x in acc.iter_mut() {
+                    *x = _mm256_fmadd_ps(*x, b, c);
+                }
+                q = _mm256_div_ps(q, b);
+            }
+            let mut s = [0.0f32; 8];
+            let sum = acc.iter().fold(q, |s, &x| _mm256_add_ps(s, x));
+            _mm256_storeu_ps(s.as_mut_ptr(), sum);
+            s[0]
+        }
+        let started = Instant::now();
+        // SAFETY: `main` checked for AVX2 and FMA.
+        let sink = unsafe { run(n) };
+        let seconds = started.elapsed().as_secs_f64();
+        std::hint::black_box(sink);
+        (13 * n) as f64 / seconds / 1e9
+    }
+
     pub fn main() {
         if !(is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma")) {
             println!("this CPU lacks AVX2 or FMA");
@@ -53,6 +80,7 @@ mod x86 {
         println!("  div          {:.2}", throughput!(12, n / 4, |a, b, c| _mm256_div_ps(a, b)));
         let pair = throughput!(6, n, |a, b, c| _mm256_add_ps(_mm256_fmadd_ps(a, b, c), c));
         println!("  fma + add    {:.2} (both counted)", 2.0 * pair);
+        println!("  12 fma + div {:.2} (all 13 counted)", fma_with_div(n / 2));
         println!(
             "  fma, 1 chain {:.2} (latency bound: ns^-1 / latency)",
             throughput!(1, n, |a, b, c| _mm256_fmadd_ps(a, b, c))

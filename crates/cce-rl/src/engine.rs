@@ -143,34 +143,35 @@ fn nav_returns_on(
     if nets.len() < policies.len() {
         nets.resize_with(policies.len(), Net::default);
     }
+    let Some((theta, _)) = policies.first() else { return };
     starts.clear();
-    let mut owners = Vec::with_capacity(policies.len());
-    for (k, ((theta, own), net)) in policies.iter().zip(nets.iter_mut()).enumerate() {
-        net.pack(model.sizes, theta);
+    for (_, own) in policies {
         starts.extend_from_slice(own);
-        owners.push((k, own.len()));
     }
-    let Some(first) = nets.first() else { return };
-    first.size_buffers(LANES, bufs);
+    // Policy 0 now (its shape sizes the buffers), the others just before their first
+    // chunk (so that their packed weights are still in cache when it runs).
+    nets[0].pack(model.sizes, theta);
+    nets[0].size_buffers(LANES, bufs);
     let consts = Consts::new(model.world);
-    let batch = Batch { nets: &nets[..], owners: &owners, starts: &starts[..] };
+    let mut batch = Batch { model, policies, nets: &mut nets[..], starts: &starts[..] };
     #[cfg(target_arch = "x86_64")]
     {
         if !portable && has_avx2_fma() {
             // SAFETY: the CPU supports AVX2 and FMA (checked just above).
-            unsafe { chunks(chunk_avx2::<16>, chunk_avx2::<8>, model, &consts, &batch, bufs, out) };
+            unsafe { chunks(chunk_avx2::<16>, chunk_avx2::<8>, &consts, &mut batch, bufs, out) };
             return;
         }
     }
     // SAFETY: the portable kernels need no CPU feature.
-    unsafe { chunks(chunk::<Plain, 16>, chunk::<Plain, 8>, model, &consts, &batch, bufs, out) };
+    unsafe { chunks(chunk::<Plain, 16>, chunk::<Plain, 8>, &consts, &mut batch, bufs, out) };
 }
 
 /// The trajectories of a batch: `starts` is the concatenation of the policies' start
-/// states, `owners[k] = (net index, count)` the runs of them that belong to one policy.
+/// states; `nets[k]` is policy k's packed net once the chunks have reached it.
 struct Batch<'a> {
-    nets: &'a [Net],
-    owners: &'a [(usize, usize)],
+    model: &'a NavModel<'a>,
+    policies: &'a [(&'a [f64], &'a [State])],
+    nets: &'a mut [Net],
     starts: &'a [State],
 }
 
@@ -193,13 +194,12 @@ type ChunkFn = unsafe fn(&NavModel, &Consts, &[Net], &[Segment], &mut [Vec<V8>],
 unsafe fn chunks(
     wide: ChunkFn,
     narrow: ChunkFn,
-    model: &NavModel,
     consts: &Consts,
-    batch: &Batch,
+    batch: &mut Batch,
     bufs: &mut [Vec<V8>],
     out: &mut Vec<Returns>,
 ) {
-    // Which policy owns each start state, as (owner run, offset) walked along.
+    // The policy that owns the next start state, and how many of its states are taken.
     let mut owner = 0;
     let mut used = 0;
     let mut segments = Vec::with_capacity(LANES);
@@ -207,18 +207,18 @@ unsafe fn chunks(
         segments.clear();
         let mut lane = 0;
         while lane < run.len() {
-            while used == batch.owners[owner].1 {
+            while used == batch.policies[owner].1.len() {
                 owner += 1;
                 used = 0;
+                batch.nets[owner].pack(batch.model.sizes, batch.policies[owner].0);
             }
-            let (net, count) = batch.owners[owner];
-            let take = (count - used).min(run.len() - lane);
-            segments.push(Segment { net, from: lane, to: lane + take });
+            let take = (batch.policies[owner].1.len() - used).min(run.len() - lane);
+            segments.push(Segment { net: owner, from: lane, to: lane + take });
             lane += take;
             used += take;
         }
         let kernel = if run.len() > 8 { wide } else { narrow };
-        kernel(model, consts, batch.nets, &segments, bufs, run, out);
+        kernel(batch.model, consts, batch.nets, &segments, bufs, run, out);
     }
 }
 

@@ -75,13 +75,14 @@ impl Arith for Fused {
 /// A loop of its own (not inlined into the kernel, where it would share the 16 ymm
 /// registers with the layer's accumulators and spill).
 ///
-/// Two vectors per iteration in hand-interleaved `asm!`: the ~30-cycle dependency chain of
-/// one vector leaves this core's FP scheduler idle (it holds too few instructions to
-/// overlap the next vector by itself); the compiler keeps the constants in registers and
-/// copies them before each multiply-add, the assembly reads them from memory instead.
-/// The same operations on the same operands in the same order as [`tanh_parts`] with
-/// fused multiply-adds (so bit-identical to the intrinsics loop used for an odd last vector);
-/// 10% faster than it on a loop over 40 vectors here, 2-3% on the whole rollout.
+/// Two vectors per iteration in hand-interleaved `asm!`, the constants read from memory:
+/// 10% faster than the intrinsics loop below on a pass over 40 vectors here, 2-3% on the
+/// whole rollout (the compiler kept the constants in registers, copied them before each
+/// multiply-add and did not interleave two vectors). The same operations on the same
+/// operands in the same order as [`tanh_parts`] with fused multiply-adds, so bit-identical
+/// to the intrinsics loop that handles an odd last vector (tested below). What bounds it:
+/// 13 floating-point instructions per vector, one of them a 256-bit division, which this
+/// core issues once per ~9 cycles and overlaps poorly with other work (`docs/performance.md`).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 #[inline(never)]
