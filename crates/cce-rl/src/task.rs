@@ -421,9 +421,9 @@ impl Task {
 
 /// Policies per engine call in [`Task::evaluate_population`]: up to 8 (so that the
 /// trajectories of several policies fill the engine's lane groups), fewer when that
-/// would leave under 8 calls per thread to balance the load.
+/// would leave under 4 calls per thread to balance the load.
 fn group_size(policies: usize, threads: usize) -> usize {
-    (policies / (8 * threads.max(1))).clamp(1, 8)
+    (policies / (4 * threads.max(1))).clamp(1, 8)
 }
 
 /// What one worker reuses from one policy to the next.
