@@ -345,10 +345,15 @@ fn chunk<A: Arith, const L: usize>(
         }
         let u = [activate::<A, L>(u[0], true), activate::<A, L>(u[1], true)];
         // The unicycle step, in three lane loops without branches (so that they vectorise).
+        // A lane frozen in an absorbing G moves with v = w = 0, which leaves its state as it
+        // is (up to the sign of a zero, which changes no result): the same as skipping the
+        // update. Selecting the old state instead, or v and w with `if frozen`, LLVM turns
+        // into masked stores, which this CPU executes slowly; a factor of 0 or 1 it does not.
         let (mut v, mut w, mut cw, mut sw) = ([0.0f32; L], [0.0f32; L], [0.0f32; L], [0.0f32; L]);
         for l in 0..L {
-            v[l] = c.v_half * (clip(u[0][l]) + 1.0);
-            w[l] = c.w_max * clip(u[1][l]);
+            let moving = if c.absorbing && sd_g[l] <= 0.0 { 0.0 } else { 1.0 };
+            v[l] = moving * (c.v_half * (clip(u[0][l]) + 1.0));
+            w[l] = moving * (c.w_max * clip(u[1][l]));
             (cw[l], sw[l]) = cos_sin_with::<A>(w[l]);
         }
         for _ in 0..c.halvings {
@@ -358,13 +363,10 @@ fn chunk<A: Arith, const L: usize>(
         }
         let turns = (1u32 << c.halvings) as f32;
         for l in 0..L {
-            let frozen = c.absorbing && sd_g[l] <= 0.0;
             let nc = cw[l] * hc[l] - sw[l] * hs[l];
             let ns = A::fmadd(sw[l], hc[l], cw[l] * hs[l]);
-            let (nx, ny) = (A::fmadd(v[l], nc, x[l]), A::fmadd(v[l], ns, y[l]));
-            let npsi = psi[l] + w[l] * turns;
-            (psi[l], hc[l], hs[l], x[l], y[l]) =
-                if frozen { (psi[l], hc[l], hs[l], x[l], y[l]) } else { (npsi, nc, ns, nx, ny) };
+            (x[l], y[l]) = (A::fmadd(v[l], nc, x[l]), A::fmadd(v[l], ns, y[l]));
+            (psi[l], hc[l], hs[l]) = (psi[l] + w[l] * turns, nc, ns);
         }
         (dx, dy, dist, sd_g, sd_b) = geometry::<A, L>(c, &x, &y);
         j.step(&x, &y, &sd_g, &sd_b);
