@@ -164,7 +164,7 @@ fn add_reward<const L: usize>(
 fn f32_at_least(m: f64) -> f32 {
     let f = m as f32;
     if f64::from(f) < m {
-        f.next_up()
+        next_up(f)
     } else {
         f
     }
@@ -174,15 +174,45 @@ fn f32_at_least(m: f64) -> f32 {
 fn f32_at_most(m: f64) -> f32 {
     let f = m as f32;
     if f64::from(f) > m {
-        f.next_down()
+        -next_up(-f)
     } else {
         f
+    }
+}
+
+/// The next f32 towards +inf (`f32::next_up`, stable only since Rust 1.86; MSRV is 1.82).
+fn next_up(f: f32) -> f32 {
+    if f.is_nan() || f == f32::INFINITY {
+        f
+    } else if f == 0.0 {
+        f32::from_bits(1)
+    } else if f > 0.0 {
+        f32::from_bits(f.to_bits() + 1)
+    } else {
+        f32::from_bits(f.to_bits() - 1)
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn next_up_is_the_next_f32() {
+        for (f, want) in [
+            (1.0f32, 1.000_000_1f32),
+            (-1.0, -0.999_999_94),
+            (0.0, f32::from_bits(1)),
+            (-0.0, f32::from_bits(1)),
+            (f32::MAX, f32::INFINITY),
+            (f32::NEG_INFINITY, -f32::MAX),
+            (-f32::from_bits(1), -0.0),
+        ] {
+            assert_eq!(next_up(f), want, "next_up({f})");
+        }
+        assert_eq!(next_up(f32::INFINITY), f32::INFINITY);
+        assert!(next_up(f32::NAN).is_nan());
+    }
 
     /// The f32 bounds decide a band exactly as the f64 comparison does, at and around
     /// the bounds (f32 neighbours of bounds that are and are not f32 numbers).
@@ -195,12 +225,12 @@ mod tests {
             let base = m.clamp(-3.0e38, 3.0e38) as f32;
             let mut v = base;
             for _ in 0..4 {
-                v = v.next_down();
+                v = -next_up(-v);
             }
             for _ in 0..9 {
                 assert_eq!(v >= lo, f64::from(v) >= m, "{v} >= {m}");
                 assert_eq!(v <= hi, f64::from(v) <= m, "{v} <= {m}");
-                v = v.next_up();
+                v = next_up(v);
             }
             for v in [f32::INFINITY, f32::NEG_INFINITY, f32::NAN, f32::MAX, -f32::MAX] {
                 assert_eq!(v >= lo, f64::from(v) >= m, "{v} >= {m}");
