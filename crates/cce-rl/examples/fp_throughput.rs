@@ -39,8 +39,9 @@ mod x86 {
         }};
     }
 
-    /// 12 independent FMA chains and one division chain advanced together; returns
-    /// instructions (13 per round) per ns, to show how much a division holds up the rest.
+    /// 12 independent FMA chains, plus per round one division (of the first chain's value,
+    /// so not on a chain of its own) summed into an add chain; returns instructions (14 per
+    /// round) per ns, to show how much a division holds up the FMAs around it.
     fn fma_with_div(n: usize) -> f64 {
         #[target_feature(enable = "avx2,fma")]
         unsafe fn run(n: usize) -> f32 {
@@ -51,7 +52,7 @@ mod x86 {
                 for x in acc.iter_mut() {
                     *x = _mm256_fmadd_ps(*x, b, c);
                 }
-                q = _mm256_div_ps(q, b);
+                q = _mm256_add_ps(q, _mm256_div_ps(acc[0], b));
             }
             let mut s = [0.0f32; 8];
             let sum = acc.iter().fold(q, |s, &x| _mm256_add_ps(s, x));
@@ -63,7 +64,7 @@ mod x86 {
         let sink = unsafe { run(n) };
         let seconds = started.elapsed().as_secs_f64();
         std::hint::black_box(sink);
-        (13 * n) as f64 / seconds / 1e9
+        (14 * n) as f64 / seconds / 1e9
     }
 
     pub fn main() {
@@ -80,7 +81,7 @@ mod x86 {
         println!("  div          {:.2}", throughput!(12, n / 4, |a, b, c| _mm256_div_ps(a, b)));
         let pair = throughput!(6, n, |a, b, c| _mm256_add_ps(_mm256_fmadd_ps(a, b, c), c));
         println!("  fma + add    {:.2} (both counted)", 2.0 * pair);
-        println!("  12 fma + div {:.2} (all 13 counted)", fma_with_div(n / 2));
+        println!("  12 fma + div + add {:.2} (all 14 counted)", fma_with_div(n / 2));
         println!(
             "  fma, 1 chain {:.2} (latency bound: ns^-1 / latency)",
             throughput!(1, n, |a, b, c| _mm256_fmadd_ps(a, b, c))

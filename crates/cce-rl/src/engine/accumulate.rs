@@ -20,6 +20,8 @@ pub(super) struct Accumulators<'a, const L: usize> {
     low: Vec<[f32; L]>,
     /// Per term: 1 once the avoided region was entered (`VisitedAvoiding`).
     avoided: Vec<[f32; L]>,
+    /// Per term, per case of a `Sum`'s reward: the f32 bounds of a band condition.
+    bands: Vec<Vec<(f32, f32)>>,
 }
 
 impl<'a, const L: usize> Accumulators<'a, L> {
@@ -30,7 +32,22 @@ impl<'a, const L: usize> Accumulators<'a, L> {
             .map(|(_, leaf)| [if matches!(leaf, Leaf::MinDistance(_)) { f32::INFINITY } else { 0.0 }; L])
             .collect();
         let n = form.terms.len();
-        Self { form, acc: vec![[0.0; L]; n], low, avoided: vec![[0.0; L]; n] }
+        let bands = form
+            .terms
+            .iter()
+            .map(|(_, leaf)| match leaf {
+                Leaf::Sum(reward) => reward
+                    .cases
+                    .iter()
+                    .map(|case| match case.when {
+                        Condition::Band { min, max, .. } => (f32_at_least(min), f32_at_most(max)),
+                        Condition::InRegion { .. } => (0.0, 0.0),
+                    })
+                    .collect(),
+                _ => Vec::new(),
+            })
+            .collect();
+        Self { form, acc: vec![[0.0; L]; n], low, avoided: vec![[0.0; L]; n], bands }
     }
 
     #[inline(always)]
@@ -40,9 +57,9 @@ impl<'a, const L: usize> Accumulators<'a, L> {
             Region::Bad => sd_b,
         };
         let terms = self.form.terms.iter().zip(&mut self.acc).zip(&mut self.low).zip(&mut self.avoided);
-        for ((((_, leaf), acc), low), avoided) in terms {
+        for (((((_, leaf), acc), low), avoided), bands) in terms.zip(&self.bands) {
             match leaf {
-                Leaf::Sum(reward) => add_reward(reward, x, y, sd_g, sd_b, acc),
+                Leaf::Sum(reward) => add_reward(reward, bands, x, y, sd_g, sd_b, acc),
                 Leaf::StepsIn(r) => {
                     let d = sd(*r);
                     for l in 0..L {
@@ -112,6 +129,7 @@ fn hit(d: f32) -> f32 {
 #[inline(always)]
 fn add_reward<const L: usize>(
     reward: &Reward,
+    bands: &[(f32, f32)],
     x: &Lane<L>,
     y: &Lane<L>,
     sd_g: &Lane<L>,
@@ -123,7 +141,7 @@ fn add_reward<const L: usize>(
         Axis::X => x,
         Axis::Y => y,
     };
-    for case in reward.cases.iter().rev() {
+    for (case, &(lo, hi)) in reward.cases.iter().zip(bands).rev() {
         let mut holds = [false; L];
         match case.when {
             Condition::InRegion { region } => {
@@ -132,9 +150,8 @@ fn add_reward<const L: usize>(
                     holds[l] = d[l] <= 0.0;
                 }
             }
-            Condition::Band { axis, min, max } => {
+            Condition::Band { axis, .. } => {
                 let v = coord(axis);
-                let (lo, hi) = (f32_at_least(min), f32_at_most(max));
                 for l in 0..L {
                     holds[l] = v[l] >= lo && v[l] <= hi;
                 }
@@ -161,6 +178,7 @@ fn add_reward<const L: usize>(
 }
 
 /// The smallest f32 >= m: for an f32 v, `v >= f32_at_least(m)` iff `f64::from(v) >= m`.
+#[inline(never)]
 fn f32_at_least(m: f64) -> f32 {
     let f = m as f32;
     if f64::from(f) < m {
@@ -171,6 +189,7 @@ fn f32_at_least(m: f64) -> f32 {
 }
 
 /// The largest f32 <= m: for an f32 v, `v <= f32_at_most(m)` iff `f64::from(v) <= m`.
+#[inline(never)]
 fn f32_at_most(m: f64) -> f32 {
     let f = m as f32;
     if f64::from(f) > m {
