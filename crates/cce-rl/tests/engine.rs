@@ -4,11 +4,18 @@
 use cce_core::rng::{stream, Purpose};
 use cce_core::{Population, Problem};
 use cce_rl::engine::{nav_returns, nav_returns_batch, nav_returns_portable, NavModel, Scratch};
-use cce_rl::functional::Functional;
+use cce_rl::functional::{Functional, LinearForm};
 use cce_rl::nav::{NavConfig, State};
 use cce_rl::reference::{rollout, Trajectory};
 use cce_rl::{Architecture, Task, TaskConfig};
 use rand_distr::{Distribution, Normal};
+
+/// Experiment k's world and its checked J and Z.
+fn experiment_model(k: u32) -> (NavConfig, LinearForm, LinearForm) {
+    let config = TaskConfig::nav_experiment(k).unwrap();
+    let cce_rl::ScenarioConfig::Nav { world, objective, cost, .. } = config.scenario else { panic!() };
+    (world, objective.check().unwrap(), cost.check().unwrap())
+}
 
 /// The smallest distance, over a trajectory, of a quantity that drives an indicator to
 /// its threshold: region boundaries, the sensing radius, the reward band's ends.
@@ -80,9 +87,8 @@ fn batched_engine_matches_the_reference_rollout() {
     let mut agreement = Agreement::default();
     let noise = Normal::new(0.0, 0.5).unwrap();
     for experiment in 1..=4 {
-        let config = TaskConfig::nav_experiment(experiment).unwrap();
-        let cce_rl::ScenarioConfig::Nav { world, objective, cost, .. } = &config.scenario else { panic!() };
-        let (objective, cost) = (objective.check().unwrap(), cost.check().unwrap());
+        let (world, objective, cost) = experiment_model(experiment);
+        let world = &world;
         for p in 0..12u64 {
             let mut theta = arch.init(100 * experiment as u64 + p);
             let mut rng = stream(p, Purpose::User, 9, experiment as u64);
@@ -153,9 +159,8 @@ fn identical_results_with_one_and_two_threads() {
 /// kernels, with the tolerance of the test above.
 #[test]
 fn other_mlp_shapes_match_the_reference_rollout() {
-    let config = TaskConfig::nav_experiment(1).unwrap();
-    let cce_rl::ScenarioConfig::Nav { world, objective, cost, .. } = &config.scenario else { panic!() };
-    let (objective, cost) = (objective.check().unwrap(), cost.check().unwrap());
+    let (world, objective, cost) = experiment_model(1);
+    let world = &world;
     let mut agreement = Agreement::default();
     let noise = Normal::new(0.0, 0.3).unwrap();
     let shapes: [&[usize]; 6] = [&[], &[7], &[32], &[40, 33], &[64], &[9, 30, 17]];
@@ -180,9 +185,8 @@ fn other_mlp_shapes_match_the_reference_rollout() {
 /// policy alone, on both kernels' dispatch path, with a scratch reused across shapes.
 #[test]
 fn a_batch_of_policies_equals_each_policy_alone() {
-    let config = TaskConfig::nav_experiment(4).unwrap();
-    let cce_rl::ScenarioConfig::Nav { world, objective, cost, .. } = &config.scenario else { panic!() };
-    let (objective, cost) = (objective.check().unwrap(), cost.check().unwrap());
+    let (world, objective, cost) = experiment_model(4);
+    let world = &world;
     let mut scratch = Scratch::default();
     for hidden in [&[30usize, 30][..], &[7], &[40, 33]] {
         let arch = Architecture::mlp(4, hidden, 2);

@@ -37,8 +37,8 @@ struct Hidden {
     b: Vec<[V8; 4]>,
 }
 
-/// The packed network. [`Net::pack`] refills it (and sizes the activation buffers) for
-/// the next policy without allocating, once it has seen the shape.
+/// The packed network. [`Net::pack`] refills it for the next policy without allocating,
+/// once it has seen the shape; [`Net::size_buffers`] sizes the activation buffers.
 #[derive(Default)]
 pub(super) struct Net {
     hidden: Vec<Hidden>,
@@ -95,7 +95,7 @@ impl Net {
                 let stride = self.strides[k];
                 self.out_w.resize(n_out * stride, ZERO);
                 for (row, weights) in self.out_w.chunks_exact_mut(stride).zip(w.chunks_exact(n_in)) {
-                    let row = flat_tiles_v8(row);
+                    let row = flat_mut(row);
                     row[..n_in].copy_from_slice(weights);
                     row[n_in..].fill(0.0);
                 }
@@ -223,7 +223,7 @@ fn flat_tiles(v: &mut [[V8; 4]]) -> &mut [f32] {
 }
 
 /// The mutable f32 view of a slice of V8.
-fn flat_tiles_v8(v: &mut [V8]) -> &mut [f32] {
+fn flat_mut(v: &mut [V8]) -> &mut [f32] {
     // SAFETY: V8 is repr(C) around [f32; 8] (size 32, no padding).
     unsafe { std::slice::from_raw_parts_mut(v.as_mut_ptr().cast::<f32>(), v.len() * 8) }
 }
