@@ -244,8 +244,28 @@ fn flat8(v: &mut [V8]) -> &mut [[f32; 8]] {
 }
 
 /// acc[b] = bias + sum_i w[i] x[b][i] for B trajectories at once (32 units each).
+///
+/// For two trajectories, the loop over the inputs is written out for the widths of the
+/// paper's net (the nav observation's 4, the hidden layers' 30): 3% faster on the whole
+/// rollout, most likely the loop's exit branch, mispredicted once per call. Any other
+/// width, and the single trajectory at an odd end (unrolled too, it came out slower from
+/// code layout alone), run the same arithmetic in a loop.
 #[inline(always)]
 fn tile<A: Arith, const B: usize>(w: &[[V8; 4]], bias: &[V8; 4], x: [&[f32]; B]) -> [[V8; 4]; B] {
+    if B == 2 {
+        if let Ok(w) = <&[[V8; 4]; 30]>::try_from(w) {
+            return tile_unrolled::<A, B, 30>(w, bias, x);
+        }
+        if let Ok(w) = <&[[V8; 4]; 4]>::try_from(w) {
+            return tile_unrolled::<A, B, 4>(w, bias, x);
+        }
+    }
+    tile_looped::<A, B>(w, bias, x)
+}
+
+/// [`tile`] as a loop over the inputs.
+#[inline(always)]
+fn tile_looped<A: Arith, const B: usize>(w: &[[V8; 4]], bias: &[V8; 4], x: [&[f32]; B]) -> [[V8; 4]; B] {
     let n_in = w.len();
     let x: [&[f32]; B] = std::array::from_fn(|b| &x[b][..n_in]);
     let mut acc = [*bias; B];
@@ -260,4 +280,85 @@ fn tile<A: Arith, const B: usize>(w: &[[V8; 4]], bias: &[V8; 4], x: [&[f32]; B])
         }
     }
     acc
+}
+
+/// [`tile`] for N inputs (N <= 32), the loop written out (the same operations in the
+/// same order as [`tile_looped`]).
+#[inline(always)]
+fn tile_unrolled<A: Arith, const B: usize, const N: usize>(
+    w: &[[V8; 4]; N],
+    bias: &[V8; 4],
+    x: [&[f32]; B],
+) -> [[V8; 4]; B] {
+    const { assert!(N <= 32) };
+    let x: [&[f32; N]; B] =
+        std::array::from_fn(|b| x[b][..N].try_into().expect("an input per weight column"));
+    let mut acc = [*bias; B];
+    macro_rules! inputs {
+        ($($i:literal)*) => {$(
+            if $i < N {
+                let wi = &w[$i];
+                for b in 0..B {
+                    let xb = x[b][$i];
+                    for v in 0..4 {
+                        for l in 0..8 {
+                            acc[b][v].0[l] = A::fmadd(wi[v].0[l], xb, acc[b][v].0[l]);
+                        }
+                    }
+                }
+            }
+        )*};
+    }
+    inputs!(0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31);
+    acc
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::approx::{Fused, Plain};
+    use super::*;
+
+    /// n inputs' weight columns, a bias and two input vectors of pseudo-random values.
+    fn case(n: usize, seed: u32) -> (Vec<[V8; 4]>, [V8; 4], [Vec<f32>; 2]) {
+        let mut state = seed.wrapping_mul(2_654_435_761).max(1);
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 17;
+            state ^= state << 5;
+            state as f32 / u32::MAX as f32 * 2.0 - 1.0
+        };
+        let mut v8 = || V8(std::array::from_fn(|_| next()));
+        let w: Vec<[V8; 4]> = (0..n).map(|_| std::array::from_fn(|_| v8())).collect();
+        let bias = std::array::from_fn(|_| v8());
+        let x = [(); 2].map(|_| (0..n).map(|_| next()).collect());
+        (w, bias, x)
+    }
+
+    #[test]
+    fn the_unrolled_tiles_equal_the_loop_bit_for_bit() {
+        fn check<A: Arith, const N: usize>(seed: u32) {
+            let (w, bias, x) = case(N, seed);
+            let x = [&x[0][..], &x[1][..]];
+            let looped = tile_looped::<A, 2>(&w, &bias, x);
+            let columns: &[[V8; 4]; N] = w[..].try_into().unwrap();
+            assert_eq!(tile_unrolled::<A, 2, N>(columns, &bias, x), looped);
+            assert_eq!(tile::<A, 2>(&w, &bias, x), looped);
+            // The loop itself against a plain sum in the same order.
+            for (b, xb) in x.iter().enumerate() {
+                for r in 0..TILE {
+                    let mut sum = bias[r / 8].0[r % 8];
+                    for (i, column) in w.iter().enumerate() {
+                        sum = A::fmadd(column[r / 8].0[r % 8], xb[i], sum);
+                    }
+                    assert_eq!(looped[b][r / 8].0[r % 8].to_bits(), sum.to_bits());
+                }
+            }
+        }
+        for seed in 1..4 {
+            check::<Plain, 4>(seed);
+            check::<Plain, 30>(seed);
+            check::<Fused, 4>(seed);
+            check::<Fused, 30>(seed);
+        }
+    }
 }
