@@ -78,12 +78,18 @@ impl Net {
                 layer.w.resize(tiles * n_in, [ZERO; 4]);
                 layer.b.resize(tiles, [ZERO; 4]);
                 // Tile t, input i holds W[32 t + r][i] for r < 32 (zero beyond n_out), so
-                // every packed f32 is written, in order.
+                // every packed f32 is written. Row by row: W's rows are read in order.
                 for (t, tile) in layer.w.chunks_exact_mut(n_in).enumerate() {
-                    for (i, column) in tile.iter_mut().enumerate() {
-                        for (r, cell) in flat_tiles(std::slice::from_mut(column)).iter_mut().enumerate() {
-                            let o = t * TILE + r;
-                            *cell = if o < n_out { w[o * n_in + i] } else { 0.0 };
+                    for r in 0..TILE {
+                        let o = t * TILE + r;
+                        let (v, l) = (r / 8, r % 8);
+                        match w.get(o * n_in..(o + 1) * n_in) {
+                            Some(row) if o < n_out => {
+                                for (column, &x) in tile.iter_mut().zip(row) {
+                                    column[v].0[l] = x;
+                                }
+                            }
+                            _ => tile.iter_mut().for_each(|column| column[v].0[l] = 0.0),
                         }
                     }
                 }
@@ -332,6 +338,61 @@ mod tests {
         let bias = std::array::from_fn(|_| v8());
         let x = [(); 2].map(|_| (0..n).map(|_| next()).collect());
         (w, bias, x)
+    }
+
+    /// Every packed weight and bias is theta's entry for it (the flat layout: per layer
+    /// W row-major [out][in], then b), and every padded cell is 0; theta = 1, 2, 3, ..
+    /// so that each entry is distinct and exact in f32.
+    #[test]
+    fn packing_puts_each_weight_where_the_layout_says() {
+        let sizes = [4usize, 40, 33, 2];
+        let count: usize = sizes.windows(2).map(|p| p[0] * p[1] + p[1]).sum();
+        let theta: Vec<f64> = (1..=count).map(|k| k as f64).collect();
+        let mut net = Net::default();
+        // Twice, the second time over the first packing's buffers (as between policies).
+        for shift in [1000.0, 0.0] {
+            let shifted: Vec<f64> = theta.iter().map(|t| t + shift).collect();
+            net.pack(&sizes, &shifted);
+        }
+        let mut offset = 0;
+        for (k, pair) in sizes.windows(2).enumerate() {
+            let (n_in, n_out) = (pair[0], pair[1]);
+            let w = |o: usize, i: usize| theta[offset + o * n_in + i] as f32;
+            let b = |o: usize| theta[offset + n_in * n_out + o] as f32;
+            if k + 1 < sizes.len() - 1 {
+                let layer = &net.hidden[k];
+                let tiles = n_out.div_ceil(TILE);
+                assert_eq!(
+                    (layer.w.len(), layer.b.len(), net.strides[k + 1]),
+                    (tiles * n_in, tiles, tiles * 4)
+                );
+                for t in 0..tiles {
+                    for r in 0..TILE {
+                        let o = t * TILE + r;
+                        for i in 0..n_in {
+                            let cell = layer.w[t * n_in + i][r / 8].0[r % 8];
+                            assert_eq!(
+                                cell,
+                                if o < n_out { w(o, i) } else { 0.0 },
+                                "layer {k}, unit {o}, input {i}"
+                            );
+                        }
+                        assert_eq!(layer.b[t][r / 8].0[r % 8], if o < n_out { b(o) } else { 0.0 });
+                    }
+                }
+            } else {
+                let stride = net.strides[k];
+                for o in 0..n_out {
+                    for i in 0..stride * 8 {
+                        let cell = net.out_w[o * stride + i / 8].0[i % 8];
+                        assert_eq!(cell, if i < n_in { w(o, i) } else { 0.0 }, "output {o}, input {i}");
+                    }
+                }
+                assert_eq!(net.out_b, [b(0), b(1)]);
+            }
+            offset += n_in * n_out + n_out;
+        }
+        assert_eq!(offset, count);
     }
 
     #[test]
