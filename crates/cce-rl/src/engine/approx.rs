@@ -81,8 +81,8 @@ impl Arith for Fused {
 /// multiply-add and did not interleave two vectors). The same operations on the same
 /// operands in the same order as [`tanh_parts`] with fused multiply-adds, so bit-identical
 /// to the intrinsics loop that handles an odd last vector (tested below). What bounds it:
-/// 13 floating-point instructions per vector, one of them a 256-bit division, which this
-/// core issues once per ~9 cycles and overlaps poorly with other work (`docs/performance.md`).
+/// its 13 floating-point instructions and a store per vector, about a cycle each here; the
+/// division costs no more than a multiplication would (`docs/performance.md`).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 #[inline(never)]

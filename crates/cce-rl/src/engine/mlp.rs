@@ -84,12 +84,12 @@ impl Net {
                         let o = t * TILE + r;
                         let (v, l) = (r / 8, r % 8);
                         match w.get(o * n_in..(o + 1) * n_in) {
-                            Some(row) if o < n_out => {
+                            Some(row) => {
                                 for (column, &x) in tile.iter_mut().zip(row) {
                                     column[v].0[l] = x;
                                 }
                             }
-                            _ => tile.iter_mut().for_each(|column| column[v].0[l] = 0.0),
+                            None => tile.iter_mut().for_each(|column| column[v].0[l] = 0.0),
                         }
                     }
                 }
@@ -172,8 +172,8 @@ impl Net {
                     dst.copy_from_slice(&acc[0]);
                 }
             }
-            // tanh in a pass of its own over the n pre-activation vectors, one vector at
-            // a time: fused into the tile loop it needs more than 16 registers and spills.
+            // tanh in a pass of its own over the pre-activation vectors: fused into the
+            // tile loop it needs more than 16 registers and spills.
             A::tanh_vectors(flat8(&mut output[from * so..to * so]));
         }
     }
@@ -323,20 +323,17 @@ fn tile_unrolled<A: Arith, const B: usize, const N: usize>(
 mod tests {
     use super::super::approx::{Fused, Plain};
     use super::*;
+    use cce_core::rng::{stream, Purpose};
+    use rand_distr::{Distribution, Uniform};
 
-    /// n inputs' weight columns, a bias and two input vectors of pseudo-random values.
-    fn case(n: usize, seed: u32) -> (Vec<[V8; 4]>, [V8; 4], [Vec<f32>; 2]) {
-        let mut state = seed.wrapping_mul(2_654_435_761).max(1);
-        let mut next = move || {
-            state ^= state << 13;
-            state ^= state >> 17;
-            state ^= state << 5;
-            state as f32 / u32::MAX as f32 * 2.0 - 1.0
-        };
-        let mut v8 = || V8(std::array::from_fn(|_| next()));
+    /// n inputs' weight columns, a bias and two input vectors, uniform in [-1, 1).
+    fn case(n: usize, seed: u64) -> (Vec<[V8; 4]>, [V8; 4], [Vec<f32>; 2]) {
+        let mut rng = stream(seed, Purpose::User, 0, 0);
+        let uniform = Uniform::new(-1.0f32, 1.0).expect("a valid range");
+        let mut v8 = || V8(std::array::from_fn(|_| uniform.sample(&mut rng)));
         let w: Vec<[V8; 4]> = (0..n).map(|_| std::array::from_fn(|_| v8())).collect();
         let bias = std::array::from_fn(|_| v8());
-        let x = [(); 2].map(|_| (0..n).map(|_| next()).collect());
+        let x = [(); 2].map(|_| (0..n).map(|_| uniform.sample(&mut rng)).collect());
         (w, bias, x)
     }
 
@@ -397,7 +394,7 @@ mod tests {
 
     #[test]
     fn the_unrolled_tiles_equal_the_loop_bit_for_bit() {
-        fn check<A: Arith, const N: usize>(seed: u32) {
+        fn check<A: Arith, const N: usize>(seed: u64) {
             let (w, bias, x) = case(N, seed);
             let x = [&x[0][..], &x[1][..]];
             let looped = tile_looped::<A, 2>(&w, &bias, x);
