@@ -13,6 +13,8 @@
 //!   checked into [`CceParams`]; its [`CceState`] serializes for checkpoints.
 //! - [`run`]: the [`Executor`] that drives a [`Cce`] on a [`Problem`], with
 //!   [`StopRules`] and [`Observer`]s; [`rng`]: the named random streams.
+//! - [`confidence`]: upper confidence bounds on a cost's mean (Clopper-Pearson,
+//!   empirical Bernstein), for certifying that a policy is feasible.
 //! - [`testfns`]: problems with known optima (the constrained LQR of the spec).
 //!
 //! Data flows: `Cce::ask` -> [`Population`] -> `Problem::evaluate_population` ->
@@ -40,6 +42,7 @@
 //! ([`rng`]): the same seed gives the same numbers bit for bit, whatever the thread
 //! count, and a run resumed from a checkpoint continues exactly.
 
+pub mod confidence;
 pub mod distribution;
 pub mod elite;
 pub mod optimizer;
@@ -49,6 +52,7 @@ pub mod schedule;
 pub mod stop;
 pub mod testfns;
 
+pub use confidence::{upper_bound, BoundMethod, ConfidenceError, Estimate, Support};
 pub use distribution::{DiagGaussian, DistributionError, ExpFamily, FullGaussian};
 pub use elite::{select_elites, select_elites_multi, Branch, EliteWeights, Elites};
 pub use optimizer::{
