@@ -46,6 +46,10 @@ pub struct CceConfig {
     pub weights: EliteWeights,
     /// Variance floor >= 0: no variance falls below it after an update. Default 1e-12.
     pub variance_floor: f64,
+    /// Beyond the paper: how many of the best feasible samples (largest G) the optimizer
+    /// keeps, >= 1: the candidates a certification re-evaluates beside the final mean.
+    /// Default 4.
+    pub archive: usize,
 }
 
 impl Default for CceConfig {
@@ -60,6 +64,7 @@ impl Default for CceConfig {
             lambda_decay: 0.0,
             weights: EliteWeights::Objective,
             variance_floor: 1e-12,
+            archive: 4,
         }
     }
 }
@@ -136,6 +141,8 @@ pub struct CceParams {
     pub weights: EliteWeights,
     /// The variance floor.
     pub variance_floor: f64,
+    /// How many feasible samples the archive keeps.
+    pub archive: usize,
     /// The constraint bounds d_j, one per constraint.
     pub bounds: Vec<f64>,
 }
@@ -160,6 +167,7 @@ impl CceConfig {
         param("lambda", self.lambda, unit(self.lambda), "lie in [0, 1]")?;
         param("lambda_decay", self.lambda_decay, nonneg(self.lambda_decay), "be finite and >= 0")?;
         param("variance_floor", self.variance_floor, nonneg(self.variance_floor), "be finite and >= 0")?;
+        param("archive", self.archive as f64, self.archive >= 1, "be at least 1")?;
         let k = (self.rho * self.n as f64).ceil();
         param("k_1 = ceil(rho n_1)", k, k >= 1.0, "be at least 1")?;
         if bounds.is_empty() {
@@ -180,6 +188,7 @@ impl CceConfig {
             },
             weights: self.weights,
             variance_floor: self.variance_floor,
+            archive: self.archive,
             bounds: bounds.to_vec(),
         })
     }
@@ -306,8 +315,8 @@ pub struct CceState<D: ExpFamily> {
     pub iteration: u64,
     /// The master seed of every random stream.
     pub seed: u64,
-    /// The best feasible sample so far (largest G), if any.
-    pub best_feasible: Option<Incumbent>,
+    /// The best feasible samples so far, largest G first, at most `archive` of them.
+    pub archive: Vec<Incumbent>,
     /// Samples evaluated so far (sum of n_l over completed iterations).
     pub evaluations: u64,
 }
@@ -324,7 +333,7 @@ impl<D: ExpFamily> Cce<D> {
     /// the master seed.
     pub fn new(params: CceParams, initial: D, seed: u64) -> Self {
         let state =
-            CceState { distribution: initial, iteration: 1, seed, best_feasible: None, evaluations: 0 };
+            CceState { distribution: initial, iteration: 1, seed, archive: Vec::new(), evaluations: 0 };
         Self { params, state }
     }
 
@@ -351,7 +360,11 @@ impl<D: ExpFamily> Cce<D> {
     }
     /// The best feasible sample so far.
     pub fn best_feasible(&self) -> Option<&Incumbent> {
-        self.state.best_feasible.as_ref()
+        self.state.archive.first()
+    }
+    /// The archive: the best feasible samples so far, largest G first.
+    pub fn archive(&self) -> &[Incumbent] {
+        &self.state.archive
     }
     /// l, the iteration of the next `ask`.
     pub fn iteration(&self) -> u64 {
@@ -405,24 +418,8 @@ impl<D: ExpFamily> Cce<D> {
         let (distribution, floored) =
             self.state.distribution.refit(&population.thetas, &c, c0, self.params.variance_floor)?;
 
-        // Bookkeeping: best feasible sample, counters.
-        let bounds = &self.params.bounds;
-        let best_now = evaluations
-            .iter()
-            .enumerate()
-            .filter(|(_, e)| e.is_feasible(bounds))
-            .max_by(|(i, a), (j, b)| a.objective.total_cmp(&b.objective).then(j.cmp(i)));
-        let mut improved = false;
-        if let Some((i, e)) = best_now {
-            if self.state.best_feasible.as_ref().is_none_or(|b| e.objective > b.evaluation.objective) {
-                self.state.best_feasible = Some(Incumbent {
-                    theta: population.get(i).to_vec(),
-                    evaluation: e.clone(),
-                    iteration: l,
-                });
-                improved = true;
-            }
-        }
+        // Bookkeeping: the archive of the best feasible samples, counters.
+        let improved = self.update_archive(population, evaluations, l);
         let std = distribution.std_devs();
         let mean_of = |f: &dyn Fn(&Evaluation) -> f64| evaluations.iter().map(f).sum::<f64>() / n as f64;
         let report = TellReport {
@@ -445,6 +442,33 @@ impl<D: ExpFamily> Cce<D> {
         self.state.iteration += 1;
         self.state.evaluations += n as u64;
         Ok(report)
+    }
+
+    /// Merge this iteration's feasible samples into the archive (largest G first, the
+    /// earlier sample first among equal G); true when the best one changed.
+    fn update_archive(&mut self, population: &Population, evaluations: &[Evaluation], l: u64) -> bool {
+        let bounds = &self.params.bounds;
+        let keep = self.params.archive;
+        let mut feasible: Vec<usize> =
+            (0..evaluations.len()).filter(|&i| evaluations[i].is_feasible(bounds)).collect();
+        feasible
+            .sort_by(|&a, &b| evaluations[b].objective.total_cmp(&evaluations[a].objective).then(a.cmp(&b)));
+        feasible.truncate(keep);
+        let previous_best = self.state.archive.first().map(|b| b.evaluation.objective);
+        let archive = &mut self.state.archive;
+        for i in feasible {
+            let e = &evaluations[i];
+            let at = archive.partition_point(|b| b.evaluation.objective >= e.objective);
+            if at < keep {
+                archive.insert(
+                    at,
+                    Incumbent { theta: population.get(i).to_vec(), evaluation: e.clone(), iteration: l },
+                );
+                archive.truncate(keep);
+            }
+        }
+        let best = archive.first().map(|b| b.evaluation.objective);
+        best.is_some() && best != previous_best
     }
 
     fn validate(&self, population: &Population, evaluations: &[Evaluation]) -> Result<(), CceError> {

@@ -271,7 +271,7 @@ impl<'a, P: Problem + ?Sized, D: ExpFamily> Executor<'a, P, D> {
             tell,
             mean,
             mean_feasible,
-            best_feasible: s.optimizer.best_feasible.as_ref().map(|b| b.evaluation.clone()),
+            best_feasible: s.optimizer.archive.first().map(|b| b.evaluation.clone()),
             evaluations: s.optimizer.evaluations,
             trajectories: s.trajectories,
             wall_seconds: s.wall_seconds,

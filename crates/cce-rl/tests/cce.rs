@@ -18,7 +18,7 @@ fn reaches_feasibility(experiment: u32, seed: u64, iterations: u64) {
         first.is_some(),
         "experiment {experiment}, seed {seed}: never feasible in {iterations} iterations"
     );
-    assert!(run.state.optimizer.best_feasible.is_some());
+    assert!(!run.state.optimizer.archive.is_empty());
 }
 
 #[test]

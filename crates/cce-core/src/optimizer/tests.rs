@@ -147,3 +147,23 @@ fn state_round_trip_resumes_exactly() {
     drive(&mut resumed, 5);
     assert_eq!(straight.state(), resumed.state());
 }
+
+/// The archive keeps the `archive` feasible samples with the largest G over all
+/// iterations, best first; the earlier sample stays ahead of a later one with equal G.
+#[test]
+fn archive_keeps_the_best_feasible_samples_across_iterations() {
+    let p = CceConfig { rho: 0.5, n: 4, archive: 3, ..CceConfig::default() }.check(&[1.0]).unwrap();
+    let mut cce = Cce::new(p, DiagGaussian::new(vec![0.0], vec![1.0]).unwrap(), 0);
+    // Iteration 1: feasible (H <= 1) are samples 0 (G 1), 1 (G 5), 3 (G 2); 2 is not (G 9).
+    let pop = population(vec![10.0, 11.0, 12.0, 13.0]);
+    cce.tell(&pop, &evals(&[1.0, 5.0, 9.0, 2.0], &[0.0, 1.0, 2.0, -1.0])).unwrap();
+    let thetas = |c: &Cce<DiagGaussian>| c.archive().iter().map(|b| b.theta[0]).collect::<Vec<_>>();
+    assert_eq!(thetas(&cce), vec![11.0, 13.0, 10.0]);
+    // Iteration 2: feasible G 5 (ties the best, so it goes after it) and 3; G 0.5 is too small.
+    let pop = Population { iteration: 2, dim: 1, thetas: vec![20.0, 21.0, 22.0, 23.0] };
+    let report = cce.tell(&pop, &evals(&[5.0, 3.0, 0.5, 8.0], &[0.0, 0.0, 0.0, 4.0])).unwrap();
+    assert_eq!(thetas(&cce), vec![11.0, 20.0, 21.0]);
+    assert!(!report.improved, "the best G (5) did not change");
+    assert_eq!(cce.best_feasible().unwrap().iteration, 1);
+    assert_eq!(cce.archive()[1].iteration, 2);
+}
