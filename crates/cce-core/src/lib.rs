@@ -14,7 +14,8 @@
 //! - [`run`]: the [`Executor`] that drives a [`Cce`] on a [`Problem`], with
 //!   [`StopRules`] and [`Observer`]s; [`rng`]: the named random streams.
 //! - [`confidence`]: upper confidence bounds on a cost's mean (Clopper-Pearson,
-//!   empirical Bernstein), for certifying that a policy is feasible.
+//!   empirical Bernstein); [`certify`]: which candidate a run returns, with a
+//!   statement "feasible with confidence 1 - delta" (Bonferroni over candidates).
 //! - [`testfns`]: problems with known optima (the constrained LQR of the spec).
 //!
 //! Data flows: `Cce::ask` -> [`Population`] -> `Problem::evaluate_population` ->
@@ -42,6 +43,7 @@
 //! ([`rng`]): the same seed gives the same numbers bit for bit, whatever the thread
 //! count, and a run resumed from a checkpoint continues exactly.
 
+pub mod certify;
 pub mod confidence;
 pub mod distribution;
 pub mod elite;
@@ -52,6 +54,7 @@ pub mod schedule;
 pub mod stop;
 pub mod testfns;
 
+pub use certify::{certify, CandidateReport, CandidateReturns, Certificate, CertifyConfig, CertifyError};
 pub use confidence::{upper_bound, BoundMethod, ConfidenceError, Estimate, Support};
 pub use distribution::{DiagGaussian, DistributionError, ExpFamily, FullGaussian};
 pub use elite::{select_elites, select_elites_multi, Branch, EliteWeights, Elites};

@@ -22,6 +22,7 @@
 //! `{"scale": {"factor": 30, "of": {"min_distance": {"region": "bad"}}}}`.
 
 use crate::nav::Features;
+use cce_core::Support;
 use serde::{Deserialize, Serialize};
 
 /// A region of the nav scenario.
@@ -194,6 +195,43 @@ impl Leaf {
 pub struct LinearForm {
     /// The terms (c_k, leaf_k).
     pub terms: Vec<(f64, Leaf)>,
+}
+
+impl LinearForm {
+    /// The values the functional can take over trajectories of `horizon` steps: two
+    /// values for one scaled indicator leaf (`visited`, `visited_avoiding`), an
+    /// interval when every leaf is bounded (indicators in [0, 1], `steps_in` in
+    /// [0, N], a `sum` of constant rewards in N x [min, max]), else unbounded
+    /// (`min_distance`, `abs` values). What a confidence bound on E\[Z\] needs.
+    pub fn support(&self, horizon: usize) -> Support {
+        if let [(c, Leaf::Visited(_) | Leaf::VisitedAvoiding(..))] = self.terms[..] {
+            return Support::Binary { lo: c.min(0.0), hi: c.max(0.0) };
+        }
+        let n = horizon as f64;
+        let (mut lo, mut hi) = (0.0, 0.0);
+        for (c, leaf) in &self.terms {
+            let (a, b) = match leaf {
+                Leaf::Visited(_) | Leaf::VisitedAvoiding(..) => (0.0, 1.0),
+                Leaf::StepsIn(_) => (0.0, n),
+                Leaf::Sum(reward) => {
+                    let mut values = vec![reward.otherwise];
+                    for case in &reward.cases {
+                        match case.value {
+                            Value::Constant { value } => values.push(value),
+                            Value::Abs { .. } => return Support::Unbounded,
+                        }
+                    }
+                    let min = values.iter().copied().fold(f64::INFINITY, f64::min);
+                    let max = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                    (n * min, n * max)
+                }
+                Leaf::MinDistance(_) => return Support::Unbounded,
+            };
+            lo += (c * a).min(c * b);
+            hi += (c * a).max(c * b);
+        }
+        Support::Interval { lo, hi }
+    }
 }
 
 fn finite(what: &'static str, value: f64) -> Result<(), FunctionalError> {

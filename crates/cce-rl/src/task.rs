@@ -21,7 +21,10 @@ use crate::policy::{Architecture, PolicyError};
 use crate::reference::{rollout, Trajectory};
 use cce_core::rng::{stream, Purpose};
 use cce_core::testfns::ConstrainedLqr;
-use cce_core::{BoxError, Evaluation, Population, Problem};
+use cce_core::{
+    certify, BoxError, CandidateReturns, Certificate, CertifyConfig, CertifyError, Evaluation, Population,
+    Problem, Support,
+};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -78,6 +81,19 @@ pub struct TaskConfig {
     /// Optimise G = E\[exp(J)\] and report E\[J\] (needed when J can be <= 0). Default false.
     #[serde(default)]
     pub exp_objective: bool,
+    /// Margin >= 0: learning aims at H <= d - margin, so that the returned policy can be
+    /// certified at H <= d. Default 0 (the paper).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub margin: f64,
+    /// Every policy of one population is evaluated on the same M start states (common
+    /// random numbers), so that the elites differ by their policy and not by their luck.
+    /// Default false (the paper: fresh start states per policy).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub common_starts: bool,
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
 }
 
 /// An invalid task, or a failed evaluation.
@@ -132,6 +148,9 @@ pub enum TaskError {
         /// The largest J.
         j_max: f64,
     },
+    /// The certification failed.
+    #[error(transparent)]
+    Certify(#[from] CertifyError),
     /// Only nav experiments 1-4 exist.
     #[error("nav experiment {0} does not exist (1-4)")]
     Experiment(u32),
@@ -161,6 +180,8 @@ impl TaskConfig {
             bound,
             trajectories: 10,
             exp_objective: true,
+            margin: 0.0,
+            common_starts: false,
         })
     }
     /// lqr.md in sampled mode: M = 10 trajectories, d = 10, G = E\[J\] (J = exp(-c/10)).
@@ -170,6 +191,8 @@ impl TaskConfig {
             bound: 10.0,
             trajectories: 10,
             exp_objective: false,
+            margin: 0.0,
+            common_starts: false,
         }
     }
     /// lqr.md in exact mode (closed forms).
@@ -217,6 +240,8 @@ impl Task {
         };
         field("bound", config.bound, config.bound.is_finite(), "be finite")?;
         field("trajectories", config.trajectories as f64, config.trajectories >= 1, "be at least 1")?;
+        let margin_ok = config.margin.is_finite() && config.margin >= 0.0;
+        field("margin", config.margin, margin_ok, "be finite and >= 0")?;
         let (kind, policy) = match &config.scenario {
             ScenarioConfig::Nav { world, hidden, objective, cost } => {
                 world.check()?;
@@ -251,6 +276,17 @@ impl Task {
     /// d.
     pub fn bound(&self) -> f64 {
         self.config.bound
+    }
+    /// d - margin, the bound learning aims at.
+    pub fn learning_bound(&self) -> f64 {
+        self.config.bound - self.config.margin
+    }
+    /// The values Z can take: what a confidence bound on H = E\[Z\] needs.
+    pub fn cost_support(&self) -> Support {
+        match &self.kind {
+            Kind::Nav { world, cost, .. } => cost.support(world.horizon),
+            Kind::Lqr { .. } => Support::Unbounded,
+        }
     }
     /// M.
     pub fn trajectories(&self) -> usize {
@@ -319,6 +355,26 @@ impl Task {
             }
         }
         Ok(())
+    }
+
+    /// Certify candidate policies against H <= d ([`cce_core::certify`]): each is run on
+    /// the same `config.trajectories` fresh start states of `seed`, a stream learning
+    /// never uses. Not available in the exact lqr mode, whose H is known.
+    pub fn certify(
+        &self,
+        thetas: &[&[f64]],
+        seed: u64,
+        config: &CertifyConfig,
+    ) -> Result<Certificate, TaskError> {
+        config.check()?;
+        let candidates = thetas
+            .iter()
+            .map(|theta| {
+                let r = self.returns(theta, seed, config.trajectories)?;
+                Ok(CandidateReturns { j: r.j, z: r.z })
+            })
+            .collect::<Result<Vec<_>, TaskError>>()?;
+        Ok(certify(&candidates, self.cost_support(), self.bound(), config.confidence)?)
     }
 
     /// The reference (f64, one at a time) trajectory from the first start state of
@@ -456,8 +512,9 @@ impl Problem for Task {
     }
 
     /// The whole population, in parallel over groups of policies (one reusable buffer
-    /// per rayon job); policy i depends only on its row and `seeds[i]`, not on the
-    /// grouping (hence not on the thread count).
+    /// per rayon job); policy i depends only on its row and `seeds[i]` (`seeds[0]` for
+    /// every policy with `common_starts`), not on the grouping (hence not on the thread
+    /// count).
     fn evaluate_population(
         &self,
         population: &Population,
@@ -471,6 +528,13 @@ impl Problem for Task {
             }
             .into());
         }
+        let common;
+        let seeds = if self.config.common_starts {
+            common = vec![seeds.first().copied().unwrap_or(0); seeds.len()];
+            &common
+        } else {
+            seeds
+        };
         let dim = population.dim.max(1);
         let group = group_size(seeds.len(), rayon::current_num_threads());
         let evaluations: Result<Vec<Vec<Evaluation>>, TaskError> = population
