@@ -11,7 +11,7 @@ use cce_baselines::cpo::CpoConfig;
 use cce_baselines::ppo_lagrangian::PpoLagrangianConfig;
 use cce_baselines::trpo::TrpoConfig;
 use cce_baselines::AlgorithmConfig;
-use cce_core::{CceConfig, CceParams, StopRules};
+use cce_core::{CceConfig, CceParams, CertifyConfig, StopRules};
 use cce_rl::{Task, TaskConfig};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -176,6 +176,9 @@ pub struct ExperimentConfig {
     /// Final evaluation.
     #[serde(default)]
     pub eval: EvalConfig,
+    /// Certification of the returned policy (confidence, fresh trajectories).
+    #[serde(default)]
+    pub certify: CertifyConfig,
 }
 
 fn default_stop() -> StopRules {
@@ -247,7 +250,8 @@ impl ExperimentConfig {
             bail!("seeds: {s} appears twice");
         }
         let task = Task::new(&self.task).context("[task]")?;
-        let params = self.cce.check(&[task.bound()]).context("[cce]")?;
+        let params = self.cce.check(&[task.learning_bound()]).context("[cce]")?;
+        self.certify.check().context("[certify]")?;
         self.stop.validate().context("[stop]")?;
         if !(self.init.std.is_finite() && self.init.std > 0.0) {
             bail!("[init] std ({}) must be finite and > 0", self.init.std);
@@ -276,7 +280,7 @@ impl ExperimentConfig {
                 Some(AlgorithmConfig::PpoLagrangian(self.ppo_lagrangian.clone().unwrap_or_default()))
             }
         }
-        .map(|b| b.with_bound(task.bound()));
+        .map(|b| b.with_bound(task.learning_bound()));
         let exp = Experiment { config: self, task, params, base, baseline };
         if let Some(b) = &exp.baseline {
             let section = b.name();

@@ -14,7 +14,7 @@
 
 use crate::curves::CurveRow;
 use crate::experiment::Experiment;
-use crate::run::{mean_se, LastIteration, PolicyEstimate, SeedSummary};
+use crate::run::{LastIteration, PolicyEstimate, SeedSummary};
 use anyhow::{bail, Context, Result};
 use cce_baselines::nav::TaskEnv;
 use cce_baselines::rollout::rollout;
@@ -81,14 +81,8 @@ pub fn env(exp: &Experiment, config: &AlgorithmConfig) -> Result<TaskEnv> {
     Ok(env)
 }
 
-/// E\[J\] and H of the policy's mean action on `n` fresh start states, with standard errors.
-pub fn estimate(
-    env: &TaskEnv,
-    policy: &GaussianMlp,
-    bound: f64,
-    seed: u64,
-    n: usize,
-) -> Result<PolicyEstimate> {
+/// J and Z of the policy's mean action on `n` fresh start states of `seed`.
+pub fn returns(env: &TaskEnv, policy: &GaussianMlp, seed: u64, n: usize) -> Result<(Vec<f64>, Vec<f64>)> {
     let results: Vec<(f64, f64)> = (0..n as u64)
         .into_par_iter()
         .map(|i| {
@@ -97,17 +91,19 @@ pub fn estimate(
             Ok((t.objective(), t.cost()))
         })
         .collect::<Result<_>>()?;
-    let (j, z): (Vec<f64>, Vec<f64>) = results.into_iter().unzip();
-    let (objective, objective_se) = mean_se(&j);
-    let (constraint, constraint_se) = mean_se(&z);
-    Ok(PolicyEstimate {
-        objective,
-        objective_se,
-        constraint,
-        constraint_se,
-        feasible: constraint <= bound,
-        trajectories: n,
-    })
+    Ok(results.into_iter().unzip())
+}
+
+/// E\[J\] and H of the policy's mean action on `n` fresh start states, with standard errors.
+pub fn estimate(
+    env: &TaskEnv,
+    policy: &GaussianMlp,
+    bound: f64,
+    seed: u64,
+    n: usize,
+) -> Result<PolicyEstimate> {
+    let (j, z) = returns(env, policy, seed, n)?;
+    Ok(PolicyEstimate::from_returns(&j, &z, bound))
 }
 
 /// One seed of a baseline: its summary entry, curve rows and final policy.
@@ -168,19 +164,22 @@ pub fn run_seed(
     let last = rows.last().context("the budget allowed no iteration")?.clone();
     let final_evaluation =
         estimate(&env, &result.policy, d, derive_seed(seed, Purpose::User, 0xB45F, 1), eval_n)?;
+    let certify = &exp.config.certify;
+    let certificate = crate::certify::gaussian(
+        exp,
+        &env,
+        &result.policy,
+        crate::certify::certification_seed(seed),
+        certify.trajectories,
+        certify.confidence,
+    )?;
     let summary = SeedSummary {
-        seed,
-        objective: final_evaluation.objective,
-        constraint: final_evaluation.constraint,
-        feasible: final_evaluation.feasible,
-        final_evaluation,
         last_iteration: LastIteration {
             iteration: last.iteration,
             objective: last.objective,
             constraint: last.constraint,
             feasible: last.feasible,
         },
-        best_feasible: None,
         initial,
         iterations: last.iteration,
         trajectories: last.trajectories,
@@ -188,6 +187,7 @@ pub fn run_seed(
         wall_seconds: last.wall_seconds,
         trajectories_to_first_feasible: rows.iter().find(|r| r.feasible).map(|r| r.trajectories),
         stop_reasons: vec![StopReason::MaxTrajectories { trajectories: last.trajectories }],
+        ..SeedSummary::returned(seed, Some(certificate), &final_evaluation)
     };
     let policy = GaussianPolicy { sizes, params: result.policy.params().to_vec() };
     Ok((summary, rows, policy))

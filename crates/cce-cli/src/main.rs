@@ -6,6 +6,7 @@
 //! [`reproduce`] runs the paper's study. Dependencies point one way: this crate uses
 //! `cce-rl` and `cce-core`, never the reverse.
 
+mod certify;
 mod curves;
 mod experiment;
 mod files;

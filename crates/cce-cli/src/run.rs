@@ -21,8 +21,8 @@ use crate::gradient::GaussianPolicy;
 use anyhow::{bail, Context, Result};
 use cce_core::rng::{derive_seed, Purpose};
 use cce_core::{
-    BoxError, Branch, Cce, DiagGaussian, Executor, ExpFamily, FullGaussian, IterationReport, Observer,
-    Problem, RunState, StopReason,
+    BoxError, Branch, Cce, Certificate, DiagGaussian, Estimate, Executor, ExpFamily, FullGaussian,
+    IterationReport, Observer, Problem, RunState, StopReason,
 };
 use cce_rl::{SavedPolicy, ScenarioConfig, Task};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -78,13 +78,21 @@ pub struct LastIteration {
 pub struct SeedSummary {
     /// The seed.
     pub seed: u64,
-    /// Final mean policy: E\[J\] on `eval.trajectories` fresh trajectories.
+    /// The returned policy's E\[J\] on the certification trajectories (without a
+    /// certificate, as in the exact lqr mode: the final mean's, as `final_evaluation`).
     pub objective: f64,
-    /// Final mean policy: H on the same trajectories.
+    /// The returned policy's H on the same trajectories.
     pub constraint: f64,
-    /// Final mean policy feasible (H <= d on that estimate).
+    /// The returned policy's point estimate H <= d.
     pub feasible: bool,
-    /// The full estimate of the final mean policy.
+    /// The returned policy is certified: its upper confidence bound on H is <= d.
+    pub certified: bool,
+    /// The certification: candidates, bound, confidence, trajectories (None in the exact
+    /// lqr mode, whose H is exact).
+    pub certificate: Option<Certificate>,
+    /// Trajectories simulated for certification, apart from the learning budget.
+    pub certification_trajectories: u64,
+    /// The final mean policy on `eval.trajectories` fresh trajectories.
     pub final_evaluation: PolicyEstimate,
     /// The last row of `curves.csv` for this seed.
     pub last_iteration: LastIteration,
@@ -105,6 +113,41 @@ pub struct SeedSummary {
     pub trajectories_to_first_feasible: Option<u64>,
     /// Why the run stopped.
     pub stop_reasons: Vec<StopReason>,
+}
+
+impl SeedSummary {
+    /// The fields that describe the returned policy: from its certificate when there is
+    /// one, else from `fallback` (the final mean's estimate); the rest are placeholders
+    /// for the caller to fill.
+    pub fn returned(seed: u64, certificate: Option<Certificate>, fallback: &PolicyEstimate) -> Self {
+        let (objective, constraint, certified, extra) = match &certificate {
+            Some(c) => {
+                let r = c.returned();
+                (r.objective.mean, r.constraint.mean, c.certified, c.total_trajectories() as u64)
+            }
+            None => (fallback.objective, fallback.constraint, false, 0),
+        };
+        let feasible = certificate.as_ref().map_or(fallback.feasible, |c| constraint <= c.bound);
+        Self {
+            seed,
+            objective,
+            constraint,
+            feasible,
+            certified,
+            certificate,
+            certification_trajectories: extra,
+            final_evaluation: fallback.clone(),
+            last_iteration: LastIteration { iteration: 0, objective: 0.0, constraint: 0.0, feasible: false },
+            best_feasible: None,
+            initial: fallback.clone(),
+            iterations: 0,
+            trajectories: 0,
+            evaluations: 0,
+            wall_seconds: 0.0,
+            trajectories_to_first_feasible: None,
+            stop_reasons: Vec::new(),
+        }
+    }
 }
 
 /// `summary.json`.
@@ -131,10 +174,16 @@ pub struct PolicyFile {
     pub seed: u64,
     /// The algorithm.
     pub algorithm: String,
+    /// CCE: the returned policy (the certified candidate, see `certificate`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub returned: Option<SavedPolicy>,
+    /// The returned policy's certificate.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub certificate: Option<Certificate>,
     /// CCE: the final distribution's mean (a deterministic policy).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mean: Option<SavedPolicy>,
-    /// Gradient baselines: the final Gaussian policy.
+    /// Gradient baselines: the final Gaussian policy (its mean action is returned).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gaussian: Option<GaussianPolicy>,
     /// The best feasible sample, if any.
@@ -240,17 +289,28 @@ fn run_seeds<D: ExpFamily>(
 fn report_seed(exp: &Experiment, s: &SeedSummary) {
     let first =
         s.trajectories_to_first_feasible.map_or("never".to_string(), |t| format!("after {t} trajectories"));
+    let (objective_se, constraint_se, verdict) = match &s.certificate {
+        Some(c) => (c.returned().objective.se, c.returned().constraint.se, c.statement()),
+        None => (
+            s.final_evaluation.objective_se,
+            s.final_evaluation.constraint_se,
+            format!(
+                "{} (exact H, no certificate needed)",
+                if s.feasible { "feasible" } else { "INFEASIBLE" }
+            ),
+        ),
+    };
     eprintln!(
-        "{} seed {}: E[J] = {:.3} ± {:.3}, H = {:.3} ± {:.3} (d = {}), {}; feasible {first}; {} iterations, {:.1} s",
+        "{} seed {}: E[J] = {:.3} ± {objective_se:.3}, H = {:.3} ± {constraint_se:.3} (d = {}); {verdict}; \
+         mean first feasible {first}; {} iterations, {} learning + {} certification trajectories, {:.1} s",
         exp.config.name,
         s.seed,
         s.objective,
-        s.final_evaluation.objective_se,
         s.constraint,
-        s.final_evaluation.constraint_se,
         exp.task.bound(),
-        if s.feasible { "feasible" } else { "INFEASIBLE" },
         s.iterations,
+        s.trajectories,
+        s.certification_trajectories,
         s.wall_seconds
     );
 }
@@ -290,18 +350,18 @@ fn run_seed<D: ExpFamily>(
     let state = &result.state;
     let mean = state.optimizer.distribution.mean().to_vec();
     let final_evaluation = estimate(exp, &mean, derive_seed(seed, Purpose::User, FINAL_EVAL_STREAM, 1))?;
-    let best = state.optimizer.best_feasible.as_ref().map(|b| b.theta.clone());
+    let best = state.optimizer.archive.first().map(|b| b.theta.clone());
     let best_feasible = match &best {
         Some(theta) => Some(estimate(exp, theta, derive_seed(seed, Purpose::User, FINAL_EVAL_STREAM, 2))?),
         None => None,
     };
+    let candidates: Vec<&[f64]> = std::iter::once(mean.as_slice())
+        .chain(state.optimizer.archive.iter().map(|b| b.theta.as_slice()))
+        .collect();
+    let certificate = crate::certify::cce(exp, &candidates, seed)?;
+    let returned = certificate.as_ref().map(|c| candidates[c.chosen].to_vec());
     let last = rows.last().context("the run did no iteration")?;
     let summary = SeedSummary {
-        seed,
-        objective: final_evaluation.objective,
-        constraint: final_evaluation.constraint,
-        feasible: final_evaluation.feasible,
-        final_evaluation: final_evaluation.clone(),
         last_iteration: LastIteration {
             iteration: last.iteration,
             objective: last.objective,
@@ -316,14 +376,18 @@ fn run_seed<D: ExpFamily>(
         wall_seconds: state.wall_seconds,
         trajectories_to_first_feasible: state.first_feasible_trajectories,
         stop_reasons: result.stop_reasons.clone(),
+        ..SeedSummary::returned(seed, certificate.clone(), &final_evaluation)
     };
     let architecture = task.architecture().clone();
+    let saved = |theta| SavedPolicy { architecture: architecture.clone(), theta };
     let policy = PolicyFile {
         seed,
         algorithm: exp.config.algorithm.name().to_string(),
-        mean: Some(SavedPolicy { architecture: architecture.clone(), theta: mean }),
+        returned: returned.map(saved),
+        certificate,
+        mean: Some(saved(mean)),
         gaussian: None,
-        best_feasible: best.map(|theta| SavedPolicy { architecture, theta }),
+        best_feasible: best.map(saved),
     };
     Ok(SeedResult { summary, rows, policy })
 }
@@ -344,6 +408,8 @@ fn run_baseline_seed(
     let policy = PolicyFile {
         seed,
         algorithm: baseline.name().to_string(),
+        returned: None,
+        certificate: summary.certificate.clone(),
         mean: None,
         gaussian: Some(gaussian),
         best_feasible: None,
@@ -502,27 +568,22 @@ pub fn estimate_with(exp: &Experiment, theta: &[f64], seed: u64, n: usize) -> Re
         });
     }
     let returns = task.returns(theta, seed, n)?;
-    let (objective, objective_se) = mean_se(&returns.j);
-    let (constraint, constraint_se) = mean_se(&returns.z);
-    Ok(PolicyEstimate {
-        objective,
-        objective_se,
-        constraint,
-        constraint_se,
-        feasible: constraint <= d,
-        trajectories: n,
-    })
+    Ok(PolicyEstimate::from_returns(&returns.j, &returns.z, d))
 }
 
-/// Sample mean and its standard error.
-pub fn mean_se(x: &[f64]) -> (f64, f64) {
-    let n = x.len() as f64;
-    let mean = x.iter().sum::<f64>() / n;
-    if x.len() < 2 {
-        return (mean, 0.0);
+impl PolicyEstimate {
+    /// The estimate from per-trajectory J and Z.
+    pub fn from_returns(j: &[f64], z: &[f64], bound: f64) -> Self {
+        let (objective, constraint) = (Estimate::of(j), Estimate::of(z));
+        Self {
+            objective: objective.mean,
+            objective_se: objective.se,
+            constraint: constraint.mean,
+            constraint_se: constraint.se,
+            feasible: constraint.mean <= bound,
+            trajectories: z.len(),
+        }
     }
-    let var = x.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / (n - 1.0);
-    (mean, (var / n).sqrt())
 }
 
 /// Write curves.csv, summary.json and policy-SEED.json.
