@@ -14,6 +14,7 @@ mod gradient;
 mod plot;
 mod reproduce;
 mod run;
+mod sweep;
 
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
@@ -92,6 +93,31 @@ enum Command {
         /// Where to write the plots (default: the first folder).
         #[arg(long)]
         out: Option<PathBuf>,
+    },
+    /// Run an experiment over a grid of settings (cells in parallel; finished cells are
+    /// skipped when rerun) and write sweep.csv, sweep.md and sweep.png.
+    Sweep {
+        /// A built-in experiment's name or the path of an experiment file.
+        experiment: String,
+        /// KEY=V1,V2,..: a dotted key of the experiment file and its values (repeatable),
+        /// e.g. --set cce.n=20,50,100 --set task.trajectories=1,3,10.
+        #[arg(long = "set", value_name = "KEY=VALUES")]
+        set: Vec<String>,
+        /// Seeds 0..K in every cell.
+        #[arg(long, default_value_t = 5)]
+        seeds: u64,
+        /// Learning trajectories per seed (replaces the file's [stop]).
+        #[arg(long, default_value_t = 10_000)]
+        budget: u64,
+        /// The sweep folder (default: results/sweep-NAME-TIME).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Worker threads (default: all cores). Results do not depend on it.
+        #[arg(long)]
+        threads: Option<usize>,
+        /// No per-cell lines.
+        #[arg(long, short)]
+        quiet: bool,
     },
     /// Benchmarks.
     Bench {
@@ -280,6 +306,20 @@ fn dispatch(cli: Cli) -> Result<()> {
                     if e.feasible { "feasible" } else { "infeasible" },
                     e.trajectories
                 );
+            }
+            Ok(())
+        }
+        Command::Sweep { experiment, set, seeds, budget, out, threads, quiet } => {
+            set_threads(threads)?;
+            let (config, base) = ExperimentConfig::load(&experiment)?;
+            let axes = set.iter().map(|s| sweep::parse_axis(s)).collect::<Result<Vec<_>>>()?;
+            let out = out.unwrap_or_else(|| {
+                PathBuf::from("results").join(format!("sweep-{}-{}", config.name, files::timestamp()))
+            });
+            let study = sweep::Sweep { config, base, axes, seeds, budget };
+            let cells = sweep::sweep(&study, &out, quiet)?;
+            if !quiet {
+                eprintln!("{} cells; sweep.md, sweep.csv and sweep.png in {}", cells.len(), out.display());
             }
             Ok(())
         }

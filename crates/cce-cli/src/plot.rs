@@ -4,6 +4,7 @@
 //!   simulated, one line per algorithm (the mean over seeds) with its min-max spread
 //!   shaded, the bound d dashed (the paper's Figure 1, one column);
 //! - [`figure_grid`]: the Figure-1 grid, one such column per experiment;
+//! - [`sweep_chart`]: a sweep's cells, each seed's E\[J\], certified or not;
 //! - [`nav_trajectories`]: trajectories of the navigation scenario in the plane, with
 //!   the goal disc G, the bad disc B and the start box.
 //!
@@ -22,6 +23,7 @@ mod aggregate;
 mod learning;
 mod legend;
 mod nav;
+mod sweep;
 
 pub use aggregate::{seed_band, Band};
 
@@ -145,6 +147,15 @@ pub fn nav_trajectories(
         .with_context(|| format!("plotting trajectories `{}`", scene.title))
 }
 
+/// A sweep's cells: each seed's returned E\[J\] per cell, filled when certified.
+pub fn sweep_chart(cells: &[crate::sweep::Cell], title: &str, png: &Path) -> anyhow::Result<()> {
+    if cells.is_empty() {
+        bail!("sweep chart: no cells to plot");
+    }
+    render(png, None, sweep::sweep_size(cells.len()), Plot::Sweep(cells, title))
+        .with_context(|| format!("plotting the sweep of `{title}`"))
+}
+
 // ---------------------------------------------------------------- backends, fonts, text
 
 /// The font family registered from the embedded font.
@@ -167,6 +178,7 @@ enum Plot<'a> {
     Curves(&'a PanelData),
     Grid(&'a [PanelData]),
     Nav(&'a NavScene, &'a [Vec<(f64, f64)>], &'a NavLayout),
+    Sweep(&'a [crate::sweep::Cell], &'a str),
 }
 
 impl Plot<'_> {
@@ -176,6 +188,7 @@ impl Plot<'_> {
             Plot::Curves(data) => draw_learning_curves(root, data),
             Plot::Grid(panels) => draw_grid(root, panels),
             Plot::Nav(scene, paths, layout) => draw_nav(root, scene, paths, layout),
+            Plot::Sweep(cells, title) => sweep::draw_sweep(root, cells, title),
         }
     }
 }
