@@ -17,12 +17,26 @@
 //! - nu = 0: -D = -(q / lambda + 2 delta lambda) / 2, at lambda = sqrt(q / (2 delta)),
 //!
 //! each projected on the lambda-interval where its nu-sign holds (Achiam et al.,
-//! Theorem 1; the same case split as safety-starter-agents). When the linearised
-//! constraint cannot be met inside the trust region (c > 0 and B < 0), CPO takes the
-//! recovery step x = -sqrt(2 delta / s) w, the largest decrease of the cost within the
-//! trust region (Achiam et al., Sec. 6.2, "feasibility"). A backtracking line search
-//! then accepts the first point whose measured KL is at most delta, whose cost
-//! surrogate rises by at most max(-c, 0), and (from a feasible start) whose reward
+//! Theorem 1). [`dual`] sorts each step into one of five cases, numbered and split as
+//! safety-starter-agents' `optim_case` (the differences are listed on [`dual`]):
+//! - 4, the cost gradient vanishes (s <= 1e-8) at a feasible start (c <= 0): the
+//!   linearised constraint holds on the whole trust region, so the step is TRPO's
+//!   reward-only x = v / lambda, lambda = sqrt(q / (2 delta)).
+//! - 3, c < 0 and B < 0: the constraint boundary lies outside the trust region, which
+//!   is all feasible; the same reward-only step.
+//! - 2 (c < 0) and 1 (c >= 0), B >= 0: the boundary crosses the trust region; the
+//!   better of the two branches above.
+//! - 0, c >= 0 and B < 0: the linearised constraint cannot be met inside the trust
+//!   region; CPO takes the recovery step x = -sqrt(2 delta / s) w, the largest decrease
+//!   of the cost within the trust region (Achiam et al., Sec. 6.2, "feasibility").
+//!   An infeasible start whose cost gradient vanishes (c > 0, s <= 1e-8) is this case
+//!   too, not case 4: a reward-only step would ignore the violated constraint. There
+//!   the scale is sqrt(2 delta / (s + 1e-8)), as in the reference, so the step shrinks
+//!   with w, down to no step at all when b = 0 (no cost direction to recover along);
+//!   [`update`] reports a zero step as not taken.
+//!
+//! A backtracking line search then accepts the first point whose measured KL is at most
+//! delta, whose cost surrogate rises by at most max(-c, 0), and (cases 2-4) whose reward
 //! surrogate does not fall.
 //!
 //! How d enters: only through c = H_hat - d, the offset of the linearised constraint
@@ -124,17 +138,18 @@ impl CpoConfig {
 }
 
 /// The solution of CPO's dual for one step: x = (v - nu w) / lambda, or the recovery
-/// step x = -sqrt(2 delta / s) w in case 0.
+/// step x = -nu w in case 0.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Dual {
-    /// 0: infeasible, recovery step; 1: infeasible start, constraint reachable;
-    /// 2: feasible start, constraint active; 3: the whole trust region is feasible;
-    /// 4: the cost gradient vanishes.
+    /// 0: infeasible, recovery step (also when the cost gradient vanishes at an
+    /// infeasible start); 1: infeasible start, constraint reachable; 2: feasible start,
+    /// constraint active; 3: the whole trust region is feasible; 4: the cost gradient
+    /// vanishes at a feasible start (module docs).
     pub case: u8,
     /// lambda, the multiplier of the trust region (unused in case 0).
     pub lambda: f64,
-    /// nu, the multiplier of the linearised constraint (case 0: the recovery scale
-    /// sqrt(2 delta / s)).
+    /// nu, the multiplier of the linearised constraint (case 0: the recovery scale,
+    /// sqrt(2 delta / s), or sqrt(2 delta / (s + 1e-8)) when s <= 1e-8).
     pub nu: f64,
 }
 
@@ -142,10 +157,32 @@ const EPS: f64 = 1e-8;
 
 /// Solves the dual of max g^T x s.t. c + b^T x <= 0, x^T F x / 2 <= delta, given
 /// q = g^T F^-1 g, r = g^T F^-1 b, s = b^T F^-1 b (module docs).
+///
+/// The case split follows safety-starter-agents (`safe_rl/pg/agents.py`,
+/// `CPOAgent.update_pi`: the `optim_case` block and the step after it, about lines
+/// 268-320). There the reward-only shortcut (case 4) needs both a vanishing cost
+/// gradient (b^T b <= 1e-8) and a feasible start (c < 0). An infeasible start with a
+/// vanishing b goes on to the general branch, where B = 2 delta - c^2 / s is hugely
+/// negative for s ~ 0, so it becomes case 0: the recovery step along -w, scaled by
+/// nu = sqrt(2 delta / (s + 1e-8)). The regularised s keeps nu finite, and the step's
+/// size in the F-norm, sqrt(2 delta s / (s + 1e-8)), goes to 0 with s (exactly 0 when
+/// b = 0). This function does the same, with three deliberate differences, all at
+/// s <= 1e-8:
+/// - the test is on s, the quantity the dual divides by, not on b^T b;
+/// - c = 0 is feasible (case 4): the linearised constraint reads 0 <= 0 on the whole
+///   trust region, so the reward-only step solves the problem exactly, where the
+///   reference's general branch divides by c = 0 or by s ~ 0;
+/// - every c > 0 is case 0, including 0 < c <= sqrt(2 delta s) (at most 1.4e-5 for
+///   delta = 0.01), where the reference finds B >= 0 and solves case 1 by dividing by
+///   s ~ 0.
 pub fn dual(q: f64, r: f64, s: f64, c: f64, delta: f64) -> Dual {
     let lambda_free = (q / (2.0 * delta)).sqrt();
     if s <= EPS {
-        return Dual { case: 4, lambda: lambda_free, nu: 0.0 };
+        if c <= 0.0 {
+            return Dual { case: 4, lambda: lambda_free, nu: 0.0 };
+        }
+        // Infeasible without a cost signal: the reference's regularised recovery scale.
+        return Dual { case: 0, lambda: 0.0, nu: (2.0 * delta / (s.max(0.0) + EPS)).sqrt() };
     }
     let b_term = 2.0 * delta - c * c / s;
     if c < 0.0 && b_term < 0.0 {
@@ -246,6 +283,11 @@ pub fn update(
     let sol = dual(q, r, s, c, cfg.max_kl);
     let full = step_of(&sol, &v, &w);
     let info = StepInfo { kl: 0.0, accepted: false, multiplier: sol.nu, case: sol.case };
+    // A zero step (e.g. case 0 with b = 0: no cost direction to recover along) is no
+    // update, and is reported as such rather than as an accepted line search.
+    if full.iter().all(|x| *x == 0.0) {
+        return (policy.clone(), info);
+    }
 
     // --- Line search: KL <= delta, cost surrogate rise <= max(-c, 0), reward not worse ---
     let (l_old, lc_old) = (surrogate_of(&old_lp, &old_lp, &adv, n), surrogate_of(&old_lp, &old_lp, &cadv, n));
@@ -330,5 +372,73 @@ mod tests {
     fn vanishing_cost_gradient_is_a_trust_region_step() {
         let d = dual(2.0, 0.0, 0.0, -1.0, 0.01);
         assert_eq!(d, Dual { case: 4, lambda: 10.0, nu: 0.0 });
+    }
+
+    fn assert_close(got: f64, want: f64) {
+        assert!((got - want).abs() <= 1e-12 * want.abs().max(1.0), "{got} vs {want}");
+    }
+
+    #[test]
+    fn vanishing_cost_gradient_at_a_feasible_start_is_the_reward_only_step() {
+        // c = 0 counts as feasible: the linearised constraint reads 0 <= 0 everywhere.
+        for c in [-0.5, 0.0] {
+            assert_eq!(dual(2.0, 0.0, 0.0, c, 0.01), Dual { case: 4, lambda: 10.0, nu: 0.0 });
+            // b = (1e-5, 0), F = diag(2, 0.5): s = 5e-11. v = (0.5, 1), q = 1, so
+            // lambda = sqrt(1 / 0.02) = sqrt(50) and x = v / (sqrt(50) + 1e-8) (step_of's
+            // guard), whatever b is.
+            let (d, x) = cpo_step([1.0, 0.5], [1e-5, 0.0], c, [2.0, 0.5], 0.01);
+            assert_eq!((d.case, d.nu), (4, 0.0), "c = {c}: {d:?}");
+            assert_close(d.lambda, 50f64.sqrt());
+            assert_close(x[0], 0.5 / (50f64.sqrt() + 1e-8));
+            assert_close(x[1], 1.0 / (50f64.sqrt() + 1e-8));
+        }
+    }
+
+    #[test]
+    fn vanishing_cost_gradient_at_an_infeasible_start_is_the_recovery_case() {
+        // b = 0, c = 0.5 > 0: not the reward-only step (v / lambda = (0.1, 0.05) for
+        // g = (1, 0.5), F = I) but case 0 with the reference's regularised scale
+        // nu = sqrt(2 delta / (0 + 1e-8)) = sqrt(2e6), and a zero step: no cost direction.
+        let d = dual(1.25, 0.0, 0.0, 0.5, 0.01);
+        assert_eq!((d.case, d.lambda), (0, 0.0));
+        assert_close(d.nu, 2e6f64.sqrt());
+        let (d, x) = cpo_step([1.0, 0.5], [0.0, 0.0], 0.5, [1.0, 1.0], 0.01);
+        assert_eq!(d.case, 0);
+        assert_eq!(x, vec![0.0, 0.0]);
+        // b = (1e-5, 0), F = I: s = 1e-10, nu = sqrt(0.02 / 1.01e-8) = 1407.195...,
+        // x = -nu b: a small cost decrease (x^T F x / 2 = 0.02 s / (s + 1e-8) / 2 =
+        // 9.90e-5, inside delta), nothing along g's second component.
+        let (d, x) = cpo_step([1.0, 0.5], [1e-5, 0.0], 0.5, [1.0, 1.0], 0.01);
+        assert_eq!(d.case, 0);
+        assert_close(d.nu, (0.02f64 / 1.01e-8).sqrt());
+        assert_close(x[0], -1e-5 * (0.02f64 / 1.01e-8).sqrt());
+        assert_eq!(x[1], 0.0);
+        assert_close(0.5 * (x[0] * x[0] + x[1] * x[1]), 0.01 * 1e-10 / 1.01e-8);
+    }
+
+    /// One CPO update on the one-step bandit with a zero cost (so b = 0 exactly) and the
+    /// bound `bound`: the first iteration's step report and whether the policy moved.
+    fn one_update_with_zero_cost(bound: f64) -> (StepInfo, bool) {
+        let env = crate::toy::LinearBandit { target: vec![1.0, 1.0], cost_weights: vec![0.0, 0.0] };
+        let config = CpoConfig { hidden: vec![], batch_trajectories: 20, bound, ..CpoConfig::default() };
+        // A linear policy on the constant observation 1: W (2), b (2), log std (2).
+        let start = vec![0.0; 6];
+        let spec = RunSpec { seed: 3, budget_trajectories: 20, initial_params: Some(start.clone()) };
+        let result = train(&env, &config, &spec, &mut |_: &crate::driver::IterationReport| {})
+            .expect("the bandit run");
+        assert_eq!(result.history.len(), 2, "one update");
+        (result.history[1].step, result.policy.params() != start.as_slice())
+    }
+
+    #[test]
+    fn update_without_cost_signal_takes_the_reward_step_only_when_feasible() {
+        // H = 0 <= d = 1: case 4, the reward-only step is taken.
+        let (step, moved) = one_update_with_zero_cost(1.0);
+        assert_eq!((step.case, step.accepted, moved), (4, true, true), "{step:?}");
+        assert!(step.kl > 0.0 && step.kl <= 0.01, "{step:?}");
+        // H = 0 > d = -1: case 0 with w = 0, a zero step: no update, reported as none.
+        let (step, moved) = one_update_with_zero_cost(-1.0);
+        assert_eq!((step.case, step.accepted, moved), (0, false, false), "{step:?}");
+        assert_eq!(step.kl, 0.0);
     }
 }
