@@ -32,6 +32,16 @@ pub const BUILTIN: &[(&str, &str, &str)] = &[
     ("nav-exp3", "nav, J2 / Z3 (steps in G), d = -5", include_str!("../experiments/nav-exp3.toml")),
     ("nav-exp4", "nav, J1 / Z4 (reach G, never B), d = -0.5", include_str!("../experiments/nav-exp4.toml")),
     (
+        "nav-world-a",
+        "nav, J1 / Z4 in a world of our own (G small, up; B in the way), d = -0.5",
+        include_str!("../experiments/nav-world-a.toml"),
+    ),
+    (
+        "nav-world-b",
+        "nav, J1 / Z1 in a world of our own (G far, low; larger B), d = -0.5",
+        include_str!("../experiments/nav-world-b.toml"),
+    ),
+    (
         "lqr",
         "constrained LQR, sampled (M = 10 trajectories), d = 10",
         include_str!("../experiments/lqr.toml"),

@@ -78,9 +78,13 @@ enum Command {
         /// Seed of the start states.
         #[arg(long, default_value_t = 0)]
         seed: u64,
-        /// Evaluate the best feasible policy of a `policy-SEED.json` instead of its mean.
+        /// Evaluate the best feasible policy of a `policy-SEED.json` instead of the policy
+        /// it returns.
         #[arg(long)]
         best: bool,
+        /// The confidence of the certificate (an upper confidence bound on H).
+        #[arg(long, default_value_t = 0.95)]
+        confidence: f64,
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
@@ -130,12 +134,13 @@ enum Command {
         #[arg(long)]
         quick: bool,
         /// Also CPO, TRPO and PPO-Lagrangian (the paper's Figures 1 and 2), every algorithm at
-        /// the same trajectory budget (--budget).
+        /// each of the same trajectory budgets (--budgets).
         #[arg(long)]
         figures: bool,
-        /// With --figures: trajectories per seed for every algorithm.
-        #[arg(long, default_value_t = 30_000)]
-        budget: u64,
+        /// With --figures: learning trajectories per seed, each run by every algorithm; the
+        /// figures are drawn at 10000 (or the largest).
+        #[arg(long, value_delimiter = ',', default_values_t = [3_000, 10_000, 30_000])]
+        budgets: Vec<u64>,
         /// The output folder (default: results/reproduce-TIME).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -267,18 +272,22 @@ fn dispatch(cli: Cli) -> Result<()> {
             run::run_in(&exp, &dir, &options)?;
             finish(&exp, &dir, &options)
         }
-        Command::Eval { policy, experiment, trajectories, seed, best, json } => {
+        Command::Eval { policy, experiment, trajectories, seed, best, confidence, json } => {
             let (config, base) = ExperimentConfig::load(&experiment)?;
             let exp = config.check(base)?;
-            if trajectories == 0 {
-                bail!("--trajectories must be at least 1");
+            if trajectories < 2 {
+                bail!("--trajectories must be at least 2");
             }
+            let certify = cce_core::CertifyConfig { confidence, trajectories };
+            certify.check()?;
             let file: Option<run::PolicyFile> = files::read_json(&policy).ok();
-            let e = if let Some(gaussian) = file.as_ref().and_then(|f| f.gaussian.clone()) {
+            let (e, certificate) = if let Some(gaussian) = file.as_ref().and_then(|f| f.gaussian.clone()) {
                 // A gradient baseline's policy: its mean action.
                 let env = cce_baselines::nav::TaskEnv::new(exp.task.clone())
                     .map_err(|e| anyhow::anyhow!("the experiment's task cannot run this policy: {e}"))?;
-                gradient::estimate(&env, &gaussian.build()?, exp.task.bound(), seed, trajectories)?
+                let policy = gaussian.build()?;
+                let e = gradient::estimate(&env, &policy, exp.task.bound(), seed, trajectories)?;
+                (e, Some(certify::gaussian(&exp, &env, &policy, seed, trajectories, confidence)?))
             } else {
                 let saved = if best {
                     file.and_then(|f| f.best_feasible).context("no best feasible policy in this file")?
@@ -291,10 +300,13 @@ fn dispatch(cli: Cli) -> Result<()> {
                         policy.display()
                     );
                 }
-                run::estimate_with(&exp, &saved.theta, seed, trajectories)?
+                let e = run::estimate_with(&exp, &saved.theta, seed, trajectories)?;
+                let exact = matches!(exp.task.config().scenario, cce_rl::ScenarioConfig::Lqr { exact: true, .. });
+                let c = if exact { None } else { Some(exp.task.certify(&[&saved.theta], seed, &certify)?) };
+                (e, c)
             };
             if json {
-                println!("{}", serde_json::to_string(&e)?);
+                println!("{}", serde_json::json!({ "estimate": e, "certificate": certificate }));
             } else {
                 println!(
                     "E[J] = {:.4} ± {:.4}\nH    = {:.4} ± {:.4}  (d = {}: {})\n({} trajectories, seed {seed})",
@@ -306,6 +318,10 @@ fn dispatch(cli: Cli) -> Result<()> {
                     if e.feasible { "feasible" } else { "infeasible" },
                     e.trajectories
                 );
+                match certificate {
+                    Some(c) => println!("{}", c.statement()),
+                    None => println!("(exact H: no certificate needed)"),
+                }
             }
             Ok(())
         }
@@ -387,15 +403,15 @@ fn dispatch(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
-        Command::Reproduce { quick, figures, budget, out, force, common } => {
+        Command::Reproduce { quick, figures, budgets, out, force, common } => {
             let options = common.options()?;
             let out = out.unwrap_or_else(|| {
                 PathBuf::from("results").join(format!("reproduce-{}", files::timestamp()))
             });
-            if budget == 0 {
-                bail!("--budget must be at least 1");
+            if budgets.is_empty() || budgets.contains(&0) {
+                bail!("--budgets must be a list of positive trajectory counts, e.g. 3000,10000,30000");
             }
-            reproduce::reproduce(&reproduce::Study { quick, figures, budget }, &out, force, &options)
+            reproduce::reproduce(&reproduce::Study { quick, figures, budgets }, &out, force, &options)
         }
     }
 }

@@ -33,8 +33,20 @@ pub struct Study {
     pub quick: bool,
     /// Also the gradient baselines (CPO, TRPO, PPO-Lagrangian) and Figure 2.
     pub figures: bool,
-    /// With `figures`: the trajectory budget of every algorithm, CCE included.
-    pub budget: u64,
+    /// With `figures`: the trajectory budgets per seed, each run by every algorithm,
+    /// CCE included.
+    pub budgets: Vec<u64>,
+}
+
+impl Study {
+    /// The budget Figures 1 and 2 are drawn at: 10,000 if among the budgets, else the largest.
+    fn figure_budget(&self) -> u64 {
+        if self.budgets.contains(&10_000) {
+            10_000
+        } else {
+            self.budgets.iter().copied().max().unwrap_or(10_000)
+        }
+    }
 }
 
 /// The algorithms of the comparison, in the paper's order.
@@ -50,27 +62,34 @@ pub fn reproduce(study: &Study, out: &Path, force: bool, options: &RunOptions) -
     let mut jobs: Vec<(&str, ExperimentConfig, String)> = Vec::new();
     let mut in_figure2: Vec<bool> = Vec::new();
     let mut in_figure1: Vec<bool> = Vec::new();
+    let budgets: Vec<Option<u64>> =
+        if study.figures { study.budgets.iter().map(|&b| Some(b)).collect() } else { vec![None] };
     for name in STUDY {
-        for &algorithm in algorithms {
-            let mut config = ExperimentConfig::builtin(name).context("built-in experiment missing")??;
-            if study.quick {
-                config.seeds = Some(vec![0, 1]);
-            }
-            config.algorithm = algorithm;
-            if study.figures {
-                config.stop = StopRules { max_trajectories: Some(study.budget), ..StopRules::default() };
-            }
-            let folder =
-                if study.figures { format!("{name}-{}", algorithm.name()) } else { name.to_string() };
-            jobs.push((name, config.clone(), folder));
-            in_figure1.push(true);
-            in_figure2.push(*name == "nav-exp4" && algorithm != Algorithm::PpoLagrangian);
-            // Figure 2: experiment 4 with TRPO on J - 100 Z.
-            if study.figures && *name == "nav-exp4" && algorithm == Algorithm::Trpo {
-                config.trpo = Some(TrpoConfig { penalty: 100.0, ..TrpoConfig::default() });
-                jobs.push((name, config, FIGURE2_TRPO.to_string()));
-                in_figure1.push(false);
-                in_figure2.push(true);
+        for &budget in &budgets {
+            for &algorithm in algorithms {
+                let mut config = ExperimentConfig::builtin(name).context("built-in experiment missing")??;
+                if study.quick {
+                    config.seeds = Some(vec![0, 1]);
+                }
+                config.algorithm = algorithm;
+                if let Some(b) = budget {
+                    config.stop = StopRules { max_trajectories: Some(b), ..StopRules::default() };
+                }
+                let folder = match budget {
+                    Some(b) => format!("{name}-{}-{b}", algorithm.name()),
+                    None => name.to_string(),
+                };
+                let drawn = budget.is_none_or(|b| b == study.figure_budget());
+                jobs.push((name, config.clone(), folder));
+                in_figure1.push(drawn);
+                in_figure2.push(drawn && *name == "nav-exp4" && algorithm != Algorithm::PpoLagrangian);
+                // Figure 2: experiment 4 with TRPO on J - 100 Z.
+                if drawn && study.figures && *name == "nav-exp4" && algorithm == Algorithm::Trpo {
+                    config.trpo = Some(TrpoConfig { penalty: 100.0, ..TrpoConfig::default() });
+                    jobs.push((name, config, format!("{FIGURE2_TRPO}-{}", study.figure_budget())));
+                    in_figure1.push(false);
+                    in_figure2.push(true);
+                }
             }
         }
     }
@@ -135,49 +154,52 @@ pub fn report(dirs: &[PathBuf], total_seconds: f64, study: &Study) -> Result<Str
     let mut text = String::from("# cce reproduce\n\n");
     let _ = writeln!(
         text,
-        "The paper's study (Wen & Topcu 2018, Section 5, Figure 1) on the navigation scenario of \
-         `shared/spec/nav.md`{}. E[J] and H are those of each seed's final mean policy, estimated on fresh \
-         start states (see `eval.trajectories` in each run's config.toml); mean ± standard deviation over \
-         seeds. \"Initial H\" is the initial policy's H: above d means the run started infeasible. \
-         Trajectories to first feasibility count the trajectories simulated for learning until the mean \
-         policy's own estimate was first feasible.\n",
+        "The paper's study (Wen & Topcu 2018, Section 5, Figure 1) on the navigation scenario \
+         (`docs/experiments.md`){}. Each seed returns one policy, certified on fresh trajectories that \
+         learning never saw (`[certify]`: 1000 per candidate, 95% confidence, see `docs/certification.md`). \
+         E[J] and H are the returned policies', on those trajectories: mean ± standard deviation over seeds. \
+         \"Certified\" counts the seeds whose upper confidence bound on H is <= d; \"feasible\" those whose \
+         point estimate is. \"Initial H\" is the initial policy's H: above d means the run started \
+         infeasible. The budget counts learning trajectories only; certification adds 1000 per candidate.\n",
         if study.quick { " (`--quick`: 2 seeds)" } else { "" }
     );
     if study.figures {
         let _ = writeln!(
             text,
-            "Every algorithm had the same budget of {} trajectories per seed. For the gradient methods the \
-             policy is the Gaussian's mean action (their sampled-action estimates are in curves.csv); all \
-             start from the same initial policy as CCE for the same seed (as their Gaussian's mean \
-             network, so their initial H can differ from CCE's).\n",
-            study.budget
+            "Every algorithm ran at each budget of learning trajectories per seed. For the gradient methods \
+             the returned policy is the Gaussian's mean action (their sampled-action estimates are in \
+             curves.csv); all start from the same initial policy as CCE for the same seed (as their \
+             Gaussian's mean network, so their initial H can differ from CCE's). The figures are drawn at \
+             {} trajectories.\n",
+            study.figure_budget()
         );
     }
-    text.push_str("| experiment | algorithm | d | final E[J] | final H | initial H | seeds feasible | trajectories to first feasibility | wall time (s) |\n");
-    text.push_str("|---|---|---|---|---|---|---|---|---|\n");
+    text.push_str("| experiment | algorithm | budget | d | E[J] | H | certified | feasible | initial H | trajectories to first feasibility | wall time (s) |\n");
+    text.push_str("|---|---|---|---|---|---|---|---|---|---|---|\n");
     for dir in dirs {
         let s: Summary = read_json(&dir.join("summary.json"))?;
         let j: Vec<f64> = s.seeds.iter().map(|x| x.objective).collect();
         let h: Vec<f64> = s.seeds.iter().map(|x| x.constraint).collect();
         let h0: Vec<f64> = s.seeds.iter().map(|x| x.initial.constraint).collect();
         let feasible = s.seeds.iter().filter(|x| x.feasible).count();
+        let certified = s.seeds.iter().filter(|x| x.certified).count();
         let mut first: Vec<u64> = s.seeds.iter().filter_map(|x| x.trajectories_to_first_feasible).collect();
         first.sort_unstable();
         let first = match first.len() {
             0 => "never".to_string(),
             n => format!("median {} ({} of {} seeds)", first[(n - 1) / 2], n, s.seeds.len()),
         };
+        let budget = s.seeds.iter().map(|x| x.trajectories).max().unwrap_or(0);
         let wall: f64 = s.seeds.iter().map(|x| x.wall_seconds).sum();
-        let name = &s.experiment;
+        let (name, n) = (&s.experiment, s.seeds.len());
         let _ = writeln!(
             text,
-            "| {name} | {} | {} | {} | {} | {} | {feasible}/{} | {first} | {wall:.1} |",
+            "| {name} | {} | {budget} | {} | {} | {} | {certified}/{n} | {feasible}/{n} | {} | {first} | {wall:.1} |",
             s.label,
             s.bound,
             spread(&j),
             spread(&h),
             spread(&h0),
-            s.seeds.len()
         );
     }
     let figures = if study.figures { "`figure1.png`, `figure2.png`" } else { "`figure1.png`" };

@@ -531,11 +531,12 @@ fn initial_policy(exp: &Experiment, seed: u64) -> Result<Vec<f64>> {
     })
 }
 
-/// Read a saved policy: a `policy-SEED.json` (its mean) or a bare saved policy.
+/// Read a saved policy: a `policy-SEED.json` (the policy it returns, else its mean) or a
+/// bare saved policy.
 pub fn read_policy(path: &Path) -> Result<SavedPolicy> {
     let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     if let Ok(file) = serde_json::from_str::<PolicyFile>(&text) {
-        return file.mean.with_context(|| {
+        return file.returned.or(file.mean).with_context(|| {
             format!(
                 "{}: a {} policy (Gaussian), not a deterministic CCE policy",
                 path.display(),
