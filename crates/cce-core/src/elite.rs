@@ -98,16 +98,57 @@ pub enum EliteWeights {
     /// Beyond the paper: by rank in selection order, w_r proportional to
     /// ln(k + 1/2) - ln(r) for r = 1..k (CMA-ES's weights); insensitive to the scale of G.
     Rank,
+    /// Beyond the paper: w_i proportional to exp(J_i / T) over the elites, where J_i is
+    /// the objective as told (any finite real) and T = tau s, with s the standard
+    /// deviation (population, ddof 0) of the elites' J and tau the config's
+    /// `temperature`; uniform when s = 0. The paper's step 11 weights by G; with
+    /// G = exp(J) that is exp(J / T) at T = 1 on J's own scale, so the elites' weights
+    /// differ by factors e^(J_i - J_j) and a spread of a few units of J puts nearly all
+    /// weight on the best (noisy) sample. Tying T to the spread makes the weights
+    /// invariant to adding a constant to J and to scaling J by a positive factor: the
+    /// best elite outweighs one a standard deviation below it by e^(1/tau).
+    Temperature,
 }
 
-/// Normalised weights for the elites, in the order of `elites.indices`.
-pub fn elite_weights(scheme: EliteWeights, elites: &Elites, g: &[f64]) -> Vec<f64> {
+/// Normalised weights for the elites, in the order of `elites.indices`; `temperature`
+/// is tau, used by [`EliteWeights::Temperature`] only.
+pub fn elite_weights(scheme: EliteWeights, temperature: f64, elites: &Elites, g: &[f64]) -> Vec<f64> {
     let k = elites.indices.len();
     let raw: Vec<f64> = match scheme {
         EliteWeights::Objective => elites.indices.iter().map(|&i| g[i]).collect(),
         EliteWeights::Uniform => vec![1.0; k],
         EliteWeights::Rank => (1..=k).map(|r| (k as f64 + 0.5).ln() - (r as f64).ln()).collect(),
+        EliteWeights::Temperature => {
+            let j: Vec<f64> = elites.indices.iter().map(|&i| g[i]).collect();
+            return temperature_weights(&j, temperature);
+        }
     };
+    let total: f64 = raw.iter().sum();
+    raw.iter().map(|w| w / total).collect()
+}
+
+/// w_i = exp(J_i / T) / sum_j exp(J_j / T) with T = tau s, s the population standard
+/// deviation of `j` (finite values); uniform when they are all equal. Computed in log
+/// space, on J / max|J| (the same weights, since T scales with J): the exponents
+/// (J_i - max J) / T are <= 0 and the largest is 0, so nothing overflows and the sum is
+/// at least 1, whatever the scale or spread of J.
+pub fn temperature_weights(j: &[f64], tau: f64) -> Vec<f64> {
+    let k = j.len();
+    let uniform = vec![1.0 / k as f64; k];
+    let scale = j.iter().fold(0.0, |m: f64, x| m.max(x.abs()));
+    if scale == 0.0 {
+        return uniform; // all zero (or no elites)
+    }
+    let y: Vec<f64> = j.iter().map(|x| x / scale).collect();
+    let mean = y.iter().sum::<f64>() / k as f64;
+    let s = (y.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / k as f64).sqrt();
+    if s == 0.0 {
+        return uniform; // all equal: no spread to set T by
+    }
+    // (J_i - max J) / (tau s), divided in two steps so that a tiny tau cannot make the
+    // best elite's 0 / T a 0 / 0; every other exponent is at worst -inf (weight 0).
+    let top = y.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let raw: Vec<f64> = y.iter().map(|x| ((x - top) / s / tau).exp()).collect();
     let total: f64 = raw.iter().sum();
     raw.iter().map(|w| w / total).collect()
 }
@@ -172,10 +213,88 @@ mod tests {
     fn weights_hand_computed() {
         let e = Elites { indices: vec![2, 0], branch: Branch::ByConstraint, feasible: 0 };
         let g = [1.0, 0.0, 3.0];
-        assert_eq!(elite_weights(EliteWeights::Objective, &e, &g), vec![0.75, 0.25]);
-        assert_eq!(elite_weights(EliteWeights::Uniform, &e, &g), vec![0.5, 0.5]);
-        let w = elite_weights(EliteWeights::Rank, &e, &g);
+        assert_eq!(elite_weights(EliteWeights::Objective, 1.0, &e, &g), vec![0.75, 0.25]);
+        assert_eq!(elite_weights(EliteWeights::Uniform, 1.0, &e, &g), vec![0.5, 0.5]);
+        let w = elite_weights(EliteWeights::Rank, 1.0, &e, &g);
         let (a, b) = (2.5f64.ln(), 2.5f64.ln() - 2f64.ln());
         assert!((w[0] - a / (a + b)).abs() < 1e-15 && (w[1] - b / (a + b)).abs() < 1e-15);
+    }
+
+    fn close(a: &[f64], b: &[f64], tol: f64) -> bool {
+        a.len() == b.len() && a.iter().zip(b).all(|(x, y)| (x - y).abs() <= tol)
+    }
+
+    /// J = (2, 0): mean 1, population std s = 1. tau = 1: T = 1, w ∝ (e^2, 1);
+    /// tau = 0.5: T = 0.5, w ∝ (e^4, 1); tau = 2: T = 2, w ∝ (e, 1).
+    #[test]
+    fn temperature_weights_hand_computed() {
+        let e = Elites { indices: vec![0, 2], branch: Branch::ByObjective, feasible: 3 };
+        let g = [2.0, 7.0, 0.0]; // sample 1 is not an elite: its G plays no part
+        let e2 = 2f64.exp();
+        let w = elite_weights(EliteWeights::Temperature, 1.0, &e, &g);
+        assert!(close(&w, &[e2 / (e2 + 1.0), 1.0 / (e2 + 1.0)], 1e-15), "{w:?}");
+        let e4 = 4f64.exp();
+        let w = elite_weights(EliteWeights::Temperature, 0.5, &e, &g);
+        assert!(close(&w, &[e4 / (e4 + 1.0), 1.0 / (e4 + 1.0)], 1e-15), "{w:?}");
+        let e1 = 1f64.exp();
+        let w = elite_weights(EliteWeights::Temperature, 2.0, &e, &g);
+        assert!(close(&w, &[e1 / (e1 + 1.0), 1.0 / (e1 + 1.0)], 1e-15), "{w:?}");
+        // Three elites J = (1, 0, -1): s = sqrt(2/3), T = s, w ∝ exp(J / s).
+        let s = (2.0f64 / 3.0).sqrt();
+        let raw = [(1.0 / s).exp(), 1.0, (-1.0 / s).exp()];
+        let total: f64 = raw.iter().sum();
+        let want: Vec<f64> = raw.iter().map(|r| r / total).collect();
+        assert!(close(&temperature_weights(&[1.0, 0.0, -1.0], 1.0), &want, 1e-15));
+    }
+
+    /// T = tau s moves with J: adding a constant or scaling by a positive factor leaves
+    /// the weights as they are (up to rounding).
+    #[test]
+    fn temperature_weights_are_shift_and_scale_invariant() {
+        let j = [0.3, -1.2, 2.5, 0.0, 1.1];
+        let w = temperature_weights(&j, 0.7);
+        for shift in [-1e3, -5.0, 0.5, 1e4] {
+            let shifted: Vec<f64> = j.iter().map(|x| x + shift).collect();
+            let ws = temperature_weights(&shifted, 0.7);
+            assert!(close(&w, &ws, 1e-12), "shift {shift}: {w:?} vs {ws:?}");
+        }
+        for factor in [1e-6, 0.01, 3.0, 1e6] {
+            let scaled: Vec<f64> = j.iter().map(|x| x * factor).collect();
+            let ws = temperature_weights(&scaled, 0.7);
+            assert!(close(&w, &ws, 1e-12), "factor {factor}: {w:?} vs {ws:?}");
+        }
+        assert!((w.iter().sum::<f64>() - 1.0).abs() < 1e-15);
+        // Larger J, larger weight.
+        assert!(w[2] > w[4] && w[4] > w[0] && w[0] > w[3] && w[3] > w[1]);
+    }
+
+    /// Spreads of 1e6 (and up to f64's range) give finite weights summing to 1, with no
+    /// underflow to an all-zero vector.
+    #[test]
+    fn temperature_weights_never_nan() {
+        let cases: [&[f64]; 5] = [
+            &[1e6, -1e6, 0.0, 5e5],
+            &[-1e6, -2e6, -3e6],
+            &[1e6 + 1.0, 1e6, 1e6 - 1.0],
+            &[f64::MAX, -f64::MAX, 0.0],
+            &[1e-300, 0.0, -1e-300],
+        ];
+        for j in cases {
+            for tau in [1e-300, 1e-3, 1.0, 1e3, 1e300] {
+                let w = temperature_weights(j, tau);
+                assert!(w.iter().all(|x| x.is_finite() && *x >= 0.0), "{j:?}, tau {tau}: {w:?}");
+                assert!((w.iter().sum::<f64>() - 1.0).abs() < 1e-12, "{j:?}, tau {tau}: {w:?}");
+                let best = (0..j.len()).max_by(|&a, &b| j[a].total_cmp(&j[b])).unwrap();
+                assert!(w.iter().all(|x| *x <= w[best]), "{j:?}, tau {tau}: {w:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn temperature_weights_uniform_when_all_equal() {
+        assert_eq!(temperature_weights(&[-3.5; 4], 1.0), vec![0.25; 4]);
+        assert_eq!(temperature_weights(&[0.0; 2], 1.0), vec![0.5; 2]);
+        assert_eq!(temperature_weights(&[0.1; 5], 0.5), vec![0.2; 5]);
+        assert_eq!(temperature_weights(&[42.0], 1.0), vec![1.0]);
     }
 }

@@ -1,14 +1,18 @@
 //! # cce-core: the Constrained Cross-Entropy method
 //!
 //! CCE (Wen & Topcu, *Constrained Cross-Entropy Method for Safe Reinforcement
-//! Learning*, NeurIPS 2018) maximises an objective G(theta) > 0 subject to constraints
+//! Learning*, NeurIPS 2018) maximises an objective G(theta) subject to constraints
 //! H_j(theta) <= d_j, using only (noisy) evaluations of G and H: a black-box optimizer.
-//! This crate knows nothing of reinforcement learning; `cce-rl` builds on it.
+//! The paper weights the elites by G, which needs G > 0 (the default,
+//! [`EliteWeights::Objective`]); the other weightings (`uniform`, `rank`, `temperature`)
+//! accept any finite G. This crate knows nothing of reinforcement learning; `cce-rl`
+//! builds on it.
 //!
 //! ## Map
 //! - [`distribution`]: the sampling distributions, [`DiagGaussian`] and
 //!   [`FullGaussian`], with their moment maps m and m^-1 ([`ExpFamily`]).
-//! - [`elite`]: the elite rule of Algorithm 1, steps 7-10 ([`select_elites`]).
+//! - [`elite`]: the elite rule of Algorithm 1, steps 7-10 ([`select_elites`]), and
+//!   the elites' weights in step 11 ([`EliteWeights`]).
 //! - [`optimizer`]: [`Cce`], the ask/tell state machine; [`CceConfig`] (plain data)
 //!   checked into [`CceParams`]; its [`CceState`] serializes for checkpoints.
 //! - [`run`]: the [`Executor`] that drives a [`Cce`] on a [`Problem`], with

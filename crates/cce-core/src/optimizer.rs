@@ -10,6 +10,10 @@
 //! v_{l+1}   = m^{-1}(eta_{l+1})
 //! ```
 //!
+//! That is the paper's G-weighting ([`EliteWeights::Objective`], the default), which
+//! needs G > 0; the other [`EliteWeights`] replace G_i / sum G by their own weights and
+//! accept any finite objective (the optimizer maximises it).
+//!
 //! The paper starts from eta_1 = 0; we start from eta_1 = m(v_1), the initial
 //! distribution's moments (identical when lambda_1 = 1, and free of a pull towards the
 //! origin otherwise). The optimizer never evaluates anything, prints or touches files.
@@ -41,9 +45,14 @@ pub struct CceConfig {
     pub lambda: f64,
     /// b >= 0: lambda_l = lambda_1 / l^b. Default 0 (constant).
     pub lambda_decay: f64,
-    /// How elites are weighted: `objective` (the paper's G-weighting; default),
-    /// `uniform` or `rank` (both beyond the paper).
+    /// How elites are weighted: `objective` (the paper's G-weighting, needs G > 0;
+    /// default), `uniform`, `rank` or `temperature` (all beyond the paper, any finite G).
     pub weights: EliteWeights,
+    /// tau > 0 (finite): with `weights = "temperature"` the elites are weighted by
+    /// exp(G_i / T) with T = tau times the standard deviation of the elites' G (see
+    /// [`EliteWeights::Temperature`]); smaller tau leans harder on the best elites.
+    /// Unused by the other weightings. Default 1.
+    pub temperature: f64,
     /// Variance floor >= 0: no variance falls below it after an update. Default 1e-12.
     pub variance_floor: f64,
 }
@@ -59,6 +68,7 @@ impl Default for CceConfig {
             lambda: 0.0,
             lambda_decay: 0.0,
             weights: EliteWeights::Objective,
+            temperature: 1.0,
             variance_floor: 1e-12,
         }
     }
@@ -91,12 +101,21 @@ pub enum CceError {
         /// What was expected.
         expected: usize,
     },
-    /// G must be finite and strictly positive.
+    /// With the paper's G-weighting ([`EliteWeights::Objective`]), G must be finite and
+    /// strictly positive.
     #[error(
         "sample {index}: objective G = {value} must be finite and > 0 (CCE weights elites \
          by G; where a trajectory objective J can be <= 0, optimise G = E[exp(J)] as the paper does)"
     )]
     Objective {
+        /// The sample's index in the population.
+        index: usize,
+        /// Its G.
+        value: f64,
+    },
+    /// With the other weightings the objective may be any real, but it must be finite.
+    #[error("sample {index}: objective G = {value} is not finite")]
+    ObjectiveNotFinite {
         /// The sample's index in the population.
         index: usize,
         /// Its G.
@@ -134,6 +153,8 @@ pub struct CceParams {
     pub schedules: Schedules,
     /// The elite weighting.
     pub weights: EliteWeights,
+    /// tau, the temperature factor of [`EliteWeights::Temperature`].
+    pub temperature: f64,
     /// The variance floor.
     pub variance_floor: f64,
     /// The constraint bounds d_j, one per constraint.
@@ -160,6 +181,8 @@ impl CceConfig {
         param("lambda", self.lambda, unit(self.lambda), "lie in [0, 1]")?;
         param("lambda_decay", self.lambda_decay, nonneg(self.lambda_decay), "be finite and >= 0")?;
         param("variance_floor", self.variance_floor, nonneg(self.variance_floor), "be finite and >= 0")?;
+        let positive = self.temperature.is_finite() && self.temperature > 0.0;
+        param("temperature", self.temperature, positive, "be finite and > 0")?;
         let k = (self.rho * self.n as f64).ceil();
         param("k_1 = ceil(rho n_1)", k, k >= 1.0, "be at least 1")?;
         if bounds.is_empty() {
@@ -179,6 +202,7 @@ impl CceConfig {
                 lambda_decay: self.lambda_decay,
             },
             weights: self.weights,
+            temperature: self.temperature,
             variance_floor: self.variance_floor,
             bounds: bounds.to_vec(),
         })
@@ -195,7 +219,8 @@ impl CceParams {
 /// The estimates for one sample: G and the H_j.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Evaluation {
-    /// G(pi) > 0, the objective to maximise.
+    /// G(pi), the objective to maximise: finite, and > 0 for the paper's G-weighting
+    /// ([`EliteWeights::Objective`]).
     pub objective: f64,
     /// H_j(pi), feasible when H_j <= d_j for every j.
     pub constraints: Vec<f64>,
@@ -372,7 +397,10 @@ impl<D: ExpFamily> Cce<D> {
     }
 
     /// Steps 7-13: select elites, update the distribution, advance to l + 1.
-    /// `evaluations[i]` is the estimate for `population.get(i)`.
+    /// `evaluations[i]` is the estimate for `population.get(i)`. Every objective must
+    /// be finite ([`CceError::ObjectiveNotFinite`]), and > 0 with the paper's
+    /// G-weighting ([`CceError::Objective`]); constraint values must not be NaN or -inf.
+    /// A rejected call changes nothing.
     pub fn tell(
         &mut self,
         population: &Population,
@@ -397,7 +425,12 @@ impl<D: ExpFamily> Cce<D> {
         // Step 11: eta' = sum_i c_i Gamma(theta_i) + c0 eta_l.
         let (alpha, lambda) = (self.params.schedules.alpha(l), self.params.schedules.lambda(l));
         let mut c = vec![(1.0 - alpha) * lambda / n as f64; n];
-        for (&i, w) in elites.indices.iter().zip(elite_weights(self.params.weights, &elites, &g)) {
+        for (&i, w) in elites.indices.iter().zip(elite_weights(
+            self.params.weights,
+            self.params.temperature,
+            &elites,
+            &g,
+        )) {
             c[i] += alpha * w;
         }
         let c0 = (1.0 - alpha) * (1.0 - lambda);
@@ -471,9 +504,15 @@ impl<D: ExpFamily> Cce<D> {
             return mismatch("number of evaluations".into(), evaluations.len(), population.len());
         }
         let m = self.params.bounds.len();
+        let paper = self.params.weights == EliteWeights::Objective;
         for (index, e) in evaluations.iter().enumerate() {
-            if !(e.objective.is_finite() && e.objective > 0.0) {
+            // The paper's weights are G_i / sum G: G must be > 0. The others only need
+            // to order and compare finite values.
+            if paper && !(e.objective.is_finite() && e.objective > 0.0) {
                 return Err(CceError::Objective { index, value: e.objective });
+            }
+            if !e.objective.is_finite() {
+                return Err(CceError::ObjectiveNotFinite { index, value: e.objective });
             }
             if e.constraints.len() != m {
                 return mismatch(

@@ -1,10 +1,14 @@
 //! The known-answer test: the constrained LQR of `shared/spec/lqr.md` in exact mode,
 //! started infeasible. The test computes the true constrained optimum itself by grid
 //! search with refinement, then asks that at least 18 of 20 seeds end with a feasible
-//! mean policy whose G is within 1% of the optimum.
+//! mean policy whose G is within 1% of the optimum: with the paper's G-weighting, and
+//! with temperature weights told G or log G.
 
 use cce_core::testfns::ConstrainedLqr;
-use cce_core::{Cce, CceConfig, DiagGaussian, Executor, StopRules};
+use cce_core::{
+    Cce, CceConfig, CceParams, DiagGaussian, EliteWeights, Evaluation, Executor, FnProblem, Problem,
+    StopRules,
+};
 
 /// argmax G subject to H <= d over a grid on k1 in [-25, 5], k2 in [-15, 5], refined
 /// three times around the best feasible point.
@@ -37,23 +41,24 @@ pub fn lqr_config() -> CceConfig {
     CceConfig { n: 100, rho: 0.1, alpha: 0.5, ..CceConfig::default() }
 }
 
-#[test]
-fn constrained_lqr_reaches_the_true_optimum() {
+/// How many of 20 seeds end, after `iterations` iterations of 100 samples from the
+/// infeasible start N((-10, -10), 3^2 I), with a mean K that is feasible and within 1% of
+/// G* (judged with the closed forms, whatever objective `problem` gives CCE).
+fn seeds_at_optimum(problem: &(impl Problem + ?Sized), params: &CceParams, label: &str) -> usize {
     let lqr = ConstrainedLqr::default();
     let (k_star, g_star) = true_optimum(&lqr);
     let (_, h_star) = lqr.closed_form(k_star);
-    eprintln!("true optimum K* = {k_star:?}, G* = {g_star:.5}, H* = {h_star:.4}");
+    eprintln!("{label}: true optimum K* = {k_star:?}, G* = {g_star:.5}, H* = {h_star:.4}");
     assert!((h_star - lqr.bound).abs() < 0.05, "the constraint is active at the optimum");
 
     let start = DiagGaussian::isotropic(vec![-10.0, -10.0], 3.0).unwrap();
     let (_, h0) = lqr.closed_form([-10.0, -10.0]);
     assert!(h0 > lqr.bound, "the initial mean is infeasible (H = {h0})");
-    let params = lqr_config().check(&[lqr.bound]).unwrap();
     let iterations = 100;
     let mut good = 0;
     for seed in 0..20 {
         let cce = Cce::new(params.clone(), start.clone(), seed);
-        let result = Executor::new(&lqr, cce, StopRules::iterations(iterations)).unwrap().run().unwrap();
+        let result = Executor::new(problem, cce, StopRules::iterations(iterations)).unwrap().run().unwrap();
         let k = [result.mean()[0], result.mean()[1]];
         let (g, h) = lqr.closed_form(k);
         let ok = h <= lqr.bound && g >= 0.99 * g_star;
@@ -66,6 +71,34 @@ fn constrained_lqr_reaches_the_true_optimum() {
         );
         good += usize::from(ok);
     }
-    eprintln!("{good} of 20 seeds feasible and within 1% of G* ({iterations} iterations x 100 samples)");
+    eprintln!(
+        "{label}: {good} of 20 seeds feasible and within 1% of G* ({iterations} iterations x 100 samples)"
+    );
+    good
+}
+
+#[test]
+fn constrained_lqr_reaches_the_true_optimum() {
+    let lqr = ConstrainedLqr::default();
+    let params = lqr_config().check(&[lqr.bound]).unwrap();
+    let good = seeds_at_optimum(&lqr, &params, "G-weighting");
     assert!(good >= 18, "only {good} of 20 seeds reached the optimum");
+}
+
+/// The same known answer with temperature weights (tau = 1), told G itself and told
+/// log G (negative: G < 1). An unstable gain has G = 0, told as ln of the smallest
+/// positive normal f64 (about -708), finite as `tell` requires.
+#[test]
+fn constrained_lqr_reaches_the_true_optimum_with_temperature_weights() {
+    let lqr = ConstrainedLqr::default();
+    let config = CceConfig { weights: EliteWeights::Temperature, temperature: 1.0, ..lqr_config() };
+    let params = config.check(&[lqr.bound]).unwrap();
+    let good = seeds_at_optimum(&lqr, &params, "temperature weights, objective G");
+    assert!(good >= 18, "objective G: only {good} of 20 seeds reached the optimum");
+    let log_g = FnProblem::new(2, |theta: &[f64], _seed| {
+        let (g, h) = lqr.closed_form([theta[0], theta[1]]);
+        Evaluation::new(g.max(f64::MIN_POSITIVE).ln(), h)
+    });
+    let good = seeds_at_optimum(&log_g, &params, "temperature weights, objective log G");
+    assert!(good >= 18, "objective log G: only {good} of 20 seeds reached the optimum");
 }

@@ -53,6 +53,60 @@ fn constraint_branch_weights_by_objective() {
     assert!(cce.best_feasible().is_none());
 }
 
+/// Temperature weights accept negative objectives. Elites (k = 2, all feasible): the
+/// two largest G, samples 1 (G -1) and 2 (G -2); their population std is 1/2, so with
+/// tau = 1, T = 1/2 and w ∝ (e^(-2), e^(-4)), i.e. (e^2, 1) / (e^2 + 1). With alpha = 1,
+/// lambda = 0 the mean is w . theta = 1 + 1 / (e^2 + 1): towards the better sample.
+#[test]
+fn temperature_weights_take_negative_objectives() {
+    let p = CceConfig {
+        rho: 0.5,
+        n: 4,
+        alpha: 1.0,
+        weights: EliteWeights::Temperature,
+        variance_floor: 0.0,
+        ..CceConfig::default()
+    };
+    let mut cce = Cce::new(p.check(&[1.0]).unwrap(), DiagGaussian::new(vec![0.0], vec![1.0]).unwrap(), 0);
+    let pop = population(vec![0.0, 1.0, 2.0, 3.0]);
+    let report = cce.tell(&pop, &evals(&[-3.0, -1.0, -2.0, -4.0], &[0.0; 4])).unwrap();
+    assert_eq!((report.k, report.branch), (2, Branch::ByObjective));
+    let e2 = 2f64.exp();
+    let (w1, w2) = (e2 / (e2 + 1.0), 1.0 / (e2 + 1.0));
+    let mu = 1.0 + 1.0 / (e2 + 1.0);
+    assert!((cce.mean()[0] - mu).abs() < 1e-15, "{} vs {mu}", cce.mean()[0]);
+    let var = w1 * (1.0 - mu) * (1.0 - mu) + w2 * (2.0 - mu) * (2.0 - mu);
+    assert!((cce.distribution().std_devs()[0] - var.sqrt()).abs() < 1e-15);
+    assert_eq!(report.population_objective, -2.5);
+    let best = cce.best_feasible().unwrap();
+    assert_eq!((best.theta.clone(), best.evaluation.objective), (vec![1.0], -1.0));
+}
+
+/// Only the paper's G-weighting needs G > 0; every weighting needs G finite.
+#[test]
+fn objective_sign_matters_only_for_g_weighting() {
+    let pop = population(vec![0.0, 1.0, 2.0, 3.0]);
+    let g = [1.0, -1.0, 0.0, 2.0];
+    let h = [0.0; 4];
+    let make = |weights| {
+        let p = CceConfig { rho: 0.5, n: 4, weights, ..CceConfig::default() }.check(&[0.0]).unwrap();
+        Cce::new(p, DiagGaussian::new(vec![0.0], vec![1.0]).unwrap(), 0)
+    };
+    let err = make(EliteWeights::Objective).tell(&pop, &evals(&g, &h)).unwrap_err();
+    assert_eq!(err, CceError::Objective { index: 1, value: -1.0 });
+    for weights in [EliteWeights::Uniform, EliteWeights::Rank, EliteWeights::Temperature] {
+        let mut cce = make(weights);
+        assert!(cce.clone().tell(&pop, &evals(&g, &h)).is_ok(), "{weights:?}");
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let err = cce.tell(&pop, &evals(&[1.0, -1.0, bad, 2.0], &h)).unwrap_err();
+            assert!(matches!(err, CceError::ObjectiveNotFinite { index: 2, .. }), "{weights:?}: {err:?}");
+            let text = err.to_string();
+            assert!(text.starts_with("sample 2: objective G = ") && text.contains("not finite"), "{text}");
+        }
+        assert_eq!(cce.iteration(), 1);
+    }
+}
+
 #[test]
 fn ask_is_repeatable_and_sized_by_schedule() {
     let p = CceConfig { n: 10, beta: 1.0, ..CceConfig::default() }.check(&[0.0]).unwrap();
@@ -79,8 +133,24 @@ fn invalid_config_is_an_error() {
     assert!(bad(CceConfig { beta: -1.0, ..base() }).starts_with("beta (-1)"));
     assert!(bad(CceConfig { alpha_decay: f64::INFINITY, ..base() }).starts_with("alpha_decay (inf)"));
     assert!(bad(CceConfig { variance_floor: -1.0, ..base() }).starts_with("variance_floor"));
+    assert_eq!(bad(CceConfig { temperature: 0.0, ..base() }), "temperature (0) must be finite and > 0");
+    assert!(bad(CceConfig { temperature: -1.0, ..base() }).starts_with("temperature (-1)"));
+    assert!(bad(CceConfig { temperature: f64::NAN, ..base() }).starts_with("temperature (NaN)"));
+    assert!(bad(CceConfig { temperature: f64::INFINITY, ..base() }).starts_with("temperature (inf)"));
     assert!(base().check(&[]).is_err());
     assert!(base().check(&[f64::NAN]).is_err());
+}
+
+/// Config files written before `temperature` existed still parse, with tau = 1; the
+/// default weighting stays the paper's.
+#[test]
+fn config_without_temperature_parses() {
+    let c: CceConfig = serde_json::from_str(r#"{"rho": 0.2, "weights": "uniform"}"#).unwrap();
+    assert_eq!(c, CceConfig { rho: 0.2, weights: EliteWeights::Uniform, ..CceConfig::default() });
+    assert_eq!(c.temperature, 1.0);
+    assert_eq!(CceConfig::default().weights, EliteWeights::Objective);
+    let c: CceConfig = serde_json::from_str(r#"{"weights": "temperature", "temperature": 0.5}"#).unwrap();
+    assert_eq!((c.weights, c.check(&[0.0]).unwrap().temperature), (EliteWeights::Temperature, 0.5));
 }
 
 #[test]
