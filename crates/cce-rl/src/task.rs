@@ -75,7 +75,9 @@ pub struct TaskConfig {
     /// M >= 1, trajectories per evaluation. Default 10.
     #[serde(default = "default_trajectories")]
     pub trajectories: usize,
-    /// Optimise G = E\[exp(J)\] and report E\[J\] (needed when J can be <= 0). Default false.
+    /// Optimise G = E\[exp(J)\] and report E\[J\]: needed when J can be <= 0 and CCE uses
+    /// the paper's G-weighting (`weights = "objective"`, which needs G > 0); the other
+    /// weightings take G = E\[J\] as it is. Default false.
     #[serde(default)]
     pub exp_objective: bool,
 }
