@@ -33,20 +33,32 @@ pub(crate) fn config(
     rho: f64,
     n: usize,
     (beta, alpha, alpha_decay, lambda, lambda_decay): (f64, f64, f64, f64, f64),
-    weights: &str,
+    (weights, temperature): (&str, f64),
     variance_floor: f64,
 ) -> PyResult<CceConfig> {
     let weights = match weights {
         "objective" => EliteWeights::Objective,
         "uniform" => EliteWeights::Uniform,
         "rank" => EliteWeights::Rank,
+        "temperature" => EliteWeights::Temperature,
         other => {
             return Err(value_error(format!(
-                "weights ({other:?}) must be \"objective\", \"uniform\" or \"rank\""
+                "weights ({other:?}) must be \"objective\", \"uniform\", \"rank\" or \"temperature\""
             )))
         }
     };
-    Ok(CceConfig { rho, n, beta, alpha, alpha_decay, lambda, lambda_decay, weights, variance_floor })
+    Ok(CceConfig {
+        rho,
+        n,
+        beta,
+        alpha,
+        alpha_decay,
+        lambda,
+        lambda_decay,
+        weights,
+        temperature,
+        variance_floor,
+    })
 }
 
 pub(crate) fn bounds_of(bound: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {

@@ -52,12 +52,15 @@ macro_rules! each {
 /// The Constrained Cross-Entropy optimizer with ask/tell on numpy arrays.
 ///
 /// `CCE(mean, std, *, bound, rho=0.1, n=100, beta=0.0, alpha=0.5, alpha_decay=0.0,
-/// lambda_=0.0, lambda_decay=0.0, weights="objective", variance_floor=1e-12,
-/// covariance="diag", seed=0, max_iterations=None, max_evaluations=None,
-/// max_trajectories=None, min_std=None, patience=None)`
+/// lambda_=0.0, lambda_decay=0.0, weights="objective", temperature=1.0,
+/// variance_floor=1e-12, covariance="diag", seed=0, max_iterations=None,
+/// max_evaluations=None, max_trajectories=None, min_std=None, patience=None)`
 ///
-/// Maximises G(theta) > 0 subject to `H_j(theta) <= bound[j]`. `std` is a scalar or one
-/// value per dimension; `covariance` is "diag" or "full".
+/// Maximises G(theta) subject to `H_j(theta) <= bound[j]`. `std` is a scalar or one
+/// value per dimension; `covariance` is "diag" or "full". `weights` is "objective" (the
+/// paper's G-weighting, which needs G > 0), "uniform", "rank" or "temperature"
+/// (w ∝ exp(G / T), T = `temperature` times the elites' standard deviation of G); all
+/// but "objective" take any finite G.
 #[pyclass(module = "cce._core", name = "CCE")]
 pub struct PyCce {
     config: CceConfig,
@@ -149,8 +152,8 @@ impl PyCce {
     #[new]
     #[pyo3(signature = (
         mean, std, *, bound, rho = 0.1, n = 100, beta = 0.0, alpha = 0.5, alpha_decay = 0.0,
-        lambda_ = 0.0, lambda_decay = 0.0, weights = "objective", variance_floor = 1e-12,
-        covariance = "diag", seed = 0, max_iterations = None, max_evaluations = None,
+        lambda_ = 0.0, lambda_decay = 0.0, weights = "objective", temperature = 1.0,
+        variance_floor = 1e-12, covariance = "diag", seed = 0, max_iterations = None, max_evaluations = None,
         max_trajectories = None, min_std = None, patience = None
     ))]
     #[allow(clippy::too_many_arguments)]
@@ -166,6 +169,7 @@ impl PyCce {
         lambda_: f64,
         lambda_decay: f64,
         weights: &str,
+        temperature: f64,
         variance_floor: f64,
         covariance: &str,
         seed: u64,
@@ -175,8 +179,8 @@ impl PyCce {
         min_std: Option<f64>,
         patience: Option<u64>,
     ) -> PyResult<Self> {
-        let config =
-            config(rho, n, (beta, alpha, alpha_decay, lambda_, lambda_decay), weights, variance_floor)?;
+        let schedules = (beta, alpha, alpha_decay, lambda_, lambda_decay);
+        let config = config(rho, n, schedules, (weights, temperature), variance_floor)?;
         let bounds = bounds_of(bound)?;
         let mean = vector("mean", &mean)?;
         let std = match std.extract::<f64>() {
@@ -219,10 +223,10 @@ impl PyCce {
 
     /// tell(objectives, constraints, reported=None, trajectories=1) -> dict
     ///
-    /// G (n,) > 0 and H (n,) or (n, m) for the population of the last `ask`, row for
-    /// row; `reported` (n,) is the objective as the user reports it when G is a
-    /// transform of it; each estimate cost `trajectories` simulations. Returns the
-    /// report of the update (also in `report`).
+    /// G (n,) and H (n,) or (n, m) for the population of the last `ask`, row for row;
+    /// G finite, and > 0 with weights="objective". `reported` (n,) is the objective as
+    /// the user reports it when G is a transform of it; each estimate cost
+    /// `trajectories` simulations. Returns the report of the update (also in `report`).
     #[pyo3(signature = (objectives, constraints, reported = None, trajectories = 1))]
     fn tell<'py>(
         &mut self,

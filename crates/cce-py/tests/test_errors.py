@@ -22,7 +22,9 @@ def make(**kw):
         (dict(bound=[]), "give at least one bound"),
         (dict(bound=float("nan")), "constraint bounds d: NaN is not finite"),
         (dict(covariance="sparse"), "covariance .* must be \"diag\" or \"full\""),
-        (dict(weights="best"), "weights .* must be \"objective\", \"uniform\" or \"rank\""),
+        (dict(weights="best"), "weights .* must be \"objective\", \"uniform\", \"rank\" or \"temperature\""),
+        (dict(temperature=0.0), r"temperature \(0\) must be finite and > 0"),
+        (dict(temperature=float("nan")), r"temperature \(NaN\) must be finite and > 0"),
         (dict(max_iterations=0), r"max_iterations \(0\) must be positive"),
         (dict(min_std=-1.0), r"min_std \(-1\) must be positive"),
     ],
@@ -55,6 +57,8 @@ def test_bad_evaluations():
         opt.tell(np.where(np.arange(10) == 3, np.nan, 1.0), h)
     with pytest.raises(ValueError, match="sample 0: objective G = 0 must be finite and > 0"):
         opt.tell(np.zeros(10), h)
+    with pytest.raises(ValueError, match="sample 1: objective G = -1 must be finite and > 0"):
+        opt.tell(np.where(np.arange(10) == 1, -1.0, 1.0), h)
     with pytest.raises(ValueError, match="sample 2: constraint H_0 = NaN is not a number"):
         opt.tell(g, np.where(np.arange(10) == 2, np.nan, 0.0))
     with pytest.raises(ValueError, match="number of evaluations: got 9, expected 10"):
@@ -72,6 +76,18 @@ def test_bad_evaluations():
     np.testing.assert_array_equal(opt.ask(), thetas)
     opt.tell(g, h)
     assert opt.iteration == 2 and opt.evaluations == 10
+
+
+@pytest.mark.parametrize("weights", ["uniform", "rank", "temperature"])
+def test_other_weights_take_any_finite_objective(weights):
+    opt = make(weights=weights)
+    h = np.zeros(10)
+    with pytest.raises(ValueError, match="sample 4: objective G = inf is not finite"):
+        opt.tell(np.where(np.arange(10) == 4, np.inf, -1.0), h)
+    with pytest.raises(ValueError, match="sample 0: objective G = NaN is not finite"):
+        opt.tell(np.full(10, np.nan), h)
+    opt.tell(-np.arange(10.0), h)  # zero and negative objectives are fine
+    assert opt.iteration == 2
 
 
 def test_bad_state():

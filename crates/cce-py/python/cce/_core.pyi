@@ -8,8 +8,12 @@ import numpy.typing as npt
 _Floats = npt.ArrayLike
 
 class CCE:
-    """The Constrained Cross-Entropy optimizer: maximise G(theta) > 0 subject to
-    H_j(theta) <= bound[j], with ask/tell on numpy arrays."""
+    """The Constrained Cross-Entropy optimizer: maximise G(theta) subject to
+    H_j(theta) <= bound[j], with ask/tell on numpy arrays.
+
+    `weights`: "objective" (the paper's G-weighting, needs G > 0), "uniform", "rank" or
+    "temperature" (w ∝ exp(G / T) with T = `temperature` times the elites' standard
+    deviation of G); all but "objective" take any finite G."""
 
     def __init__(
         self,
@@ -25,6 +29,7 @@ class CCE:
         lambda_: float = 0.0,
         lambda_decay: float = 0.0,
         weights: str = "objective",
+        temperature: float = 1.0,
         variance_floor: float = 1e-12,
         covariance: str = "diag",
         seed: int = 0,
@@ -43,7 +48,8 @@ class CCE:
         reported: Optional[_Floats] = None,
         trajectories: int = 1,
     ) -> Dict[str, Any]:
-        """G (n,), H (n,) or (n, m) for the last ask's rows; returns the report."""
+        """G (n,), H (n,) or (n, m) for the last ask's rows; returns the report. G must
+        be finite, and > 0 with weights="objective"."""
     def stop(self) -> List[Dict[str, Any]]: ...
     @property
     def stop_reasons(self) -> List[Dict[str, Any]]: ...

@@ -33,13 +33,14 @@ def optimize(
     map: Callable = map,
     **options,
 ) -> OptimizeResult:
-    """Maximise G(theta) > 0 subject to H_j(theta) <= bound[j].
+    """Maximise G(theta) subject to H_j(theta) <= bound[j].
 
-    `fn(theta) -> (G, H)` with H a number or a sequence of m numbers. `options` are the
-    keywords of `CCE` (rho, n, alpha, lambda_, covariance, seed, ...); at least one
-    stopping rule (max_iterations, max_evaluations, max_trajectories, min_std,
-    patience) is required. `map` evaluates the population (pass a pool's `map` to
-    evaluate in parallel; results are taken in order).
+    `fn(theta) -> (G, H)` with H a number or a sequence of m numbers; G finite, and > 0
+    with the default weights="objective" (the paper's). `options` are the keywords of
+    `CCE` (rho, n, alpha, lambda_, weights, temperature, covariance, seed, ...); at
+    least one stopping rule (max_iterations, max_evaluations, max_trajectories,
+    min_std, patience) is required. `map` evaluates the population (pass a pool's
+    `map` to evaluate in parallel; results are taken in order).
     """
     if all(options.get(r) is None for r in _RULES):
         raise ValueError(f"no stopping rule is set: give at least one of {', '.join(_RULES)}")
