@@ -106,7 +106,8 @@ pub enum EliteWeights {
     /// differ by factors e^(J_i - J_j) and a spread of a few units of J puts nearly all
     /// weight on the best (noisy) sample. Tying T to the spread makes the weights
     /// invariant to adding a constant to J and to scaling J by a positive factor: the
-    /// best elite outweighs one a standard deviation below it by e^(1/tau).
+    /// best elite outweighs one a standard deviation below it by e^(1/tau). In the
+    /// constraint branch (too few feasible samples) the elites are weighted alike.
     Temperature,
 }
 
@@ -118,6 +119,9 @@ pub fn elite_weights(scheme: EliteWeights, temperature: f64, elites: &Elites, g:
         EliteWeights::Objective => elites.indices.iter().map(|&i| g[i]).collect(),
         EliteWeights::Uniform => vec![1.0; k],
         EliteWeights::Rank => (1..=k).map(|r| (k as f64 + 0.5).ln() - (r as f64).ln()).collect(),
+        // In the constraint branch the elites were chosen for a small H, not a large J:
+        // weighting them by J would pull towards the infeasible side, so they count alike.
+        EliteWeights::Temperature if elites.branch == Branch::ByConstraint => vec![1.0; k],
         EliteWeights::Temperature => {
             let j: Vec<f64> = elites.indices.iter().map(|&i| g[i]).collect();
             return temperature_weights(&j, temperature);
@@ -226,6 +230,12 @@ mod tests {
 
     /// J = (2, 0): mean 1, population std s = 1. tau = 1: T = 1, w ∝ (e^2, 1);
     /// tau = 0.5: T = 0.5, w ∝ (e^4, 1); tau = 2: T = 2, w ∝ (e, 1).
+    #[test]
+    fn temperature_weights_are_uniform_in_the_constraint_branch() {
+        let e = Elites { indices: vec![0, 2], branch: Branch::ByConstraint, feasible: 0 };
+        assert_eq!(elite_weights(EliteWeights::Temperature, 1.0, &e, &[2.0, 7.0, 0.0]), vec![0.5, 0.5]);
+    }
+
     #[test]
     fn temperature_weights_hand_computed() {
         let e = Elites { indices: vec![0, 2], branch: Branch::ByObjective, feasible: 3 };
