@@ -13,6 +13,6 @@ if [ ${#grid[@]} -eq 0 ]; then
         --set cce.alpha=0.5,0.8 --set init.std=0.3,0.5)
 fi
 for task in nav-exp1 nav-exp2 nav-exp3 nav-exp4 nav-exp1-feasible nav-world-a nav-world-b; do
-  ./target/release/cce sweep "$task" "${grid[@]}" --seeds 5 --budget "$budget" --out "$out/$task" -q
+  "${CCE:-./target/release/cce}" sweep "$task" "${grid[@]}" --seeds 5 --budget "$budget" --out "$out/$task" -q
   echo "$task: $(head -1 "$out/$task/sweep.md")"
 done

@@ -330,7 +330,8 @@ mod tests {
         {
             let c = ExperimentConfig::builtin(name).unwrap().unwrap();
             assert_eq!(c.name, name);
-            assert_eq!(c.task, TaskConfig::nav_experiment(k).unwrap(), "{name}");
+            let task = TaskConfig { trajectories: d.trajectories, ..TaskConfig::nav_experiment(k).unwrap() };
+            assert_eq!(c.task, task, "{name}");
             assert_eq!(c.cce, d.cce, "{name}");
             assert_eq!(c.stop, d.stop, "{name}");
             assert_eq!(c.init.std, d.initial_std, "{name}");

@@ -29,12 +29,15 @@ pub(crate) fn to_py<'py>(py: Python<'py>, value: &impl Serialize) -> PyResult<Bo
     pythonize::pythonize(py, value).map_err(value_error)
 }
 
+/// The hyperparameters from the constructor's keywords. Every field is given, so a
+/// field added to the core fails to compile here until the bindings expose it.
 pub(crate) fn config(
     rho: f64,
     n: usize,
     (beta, alpha, alpha_decay, lambda, lambda_decay): (f64, f64, f64, f64, f64),
     (weights, temperature): (&str, f64),
     variance_floor: f64,
+    archive: usize,
 ) -> PyResult<CceConfig> {
     let weights = match weights {
         "objective" => EliteWeights::Objective,
@@ -58,7 +61,7 @@ pub(crate) fn config(
         weights,
         temperature,
         variance_floor,
-        ..CceConfig::default()
+        archive,
     })
 }
 

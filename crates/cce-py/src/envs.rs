@@ -4,9 +4,10 @@
 //! [`PyNavEpisode`] converts cce-rl's [`Episode`]; [`PyLqrEpisode`] steps the LQR,
 //! for which cce-rl has no step-wise API (see its doc).
 
+use crate::certify::{certificate_to_py, support_to_py};
 use crate::{value_error, Floats};
 use cce_core::rng::{derive_seed, stream, Purpose};
-use cce_core::{Population, Problem};
+use cce_core::{CertifyConfig, Population, Problem};
 use cce_rl::episode::Episode;
 use cce_rl::task::START_STREAM;
 use cce_rl::{Architecture, LqrConfig, ScenarioConfig, Task, TaskConfig};
@@ -119,6 +120,39 @@ impl PyTask {
     ) -> PyResult<(Array<'py>, Array<'py>)> {
         let r = self.task.returns(&theta, seed, count).map_err(value_error)?;
         Ok((r.j.into_pyarray(py), r.z.into_pyarray(py)))
+    }
+
+    /// The values a trajectory's cost Z can take, in the form `cce.certify` takes:
+    /// ("binary", lo, hi), ("interval", lo, hi) or None (no known range, e.g. the lqr).
+    #[getter]
+    fn cost_support(&self) -> Option<(&'static str, f64, f64)> {
+        support_to_py(self.task.cost_support())
+    }
+
+    /// certify(thetas (m, D), seed, trajectories=1000, confidence=0.95) -> dict: cce-rl's
+    /// certification against the task's bound d, each candidate on the same
+    /// `trajectories` start states of the evaluation seed `seed` (give a seed learning
+    /// never used, e.g. `cce.certification_seed(run_seed)`). The dict is `cce.certify`'s.
+    #[pyo3(signature = (thetas, seed, trajectories = 1000, confidence = 0.95))]
+    fn certify<'py>(
+        &self,
+        py: Python<'py>,
+        thetas: Floats<'py>,
+        seed: u64,
+        trajectories: usize,
+        confidence: f64,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let view = thetas.as_array();
+        let dim = self.task.dim();
+        if !matches!(view.shape(), [_, d] if *d == dim) {
+            let shape = view.shape();
+            return Err(value_error(format!("thetas has shape {shape:?}, expected (m, {dim})")));
+        }
+        let rows: Vec<Vec<f64>> = view.outer_iter().map(|row| row.iter().copied().collect()).collect();
+        let refs: Vec<&[f64]> = rows.iter().map(Vec::as_slice).collect();
+        let config = CertifyConfig { confidence, trajectories };
+        let certificate = py.detach(|| self.task.certify(&refs, seed, &config)).map_err(value_error)?;
+        certificate_to_py(py, &certificate)
     }
 
     /// forward(theta, x) -> the policy's output layer (before the output tanh).

@@ -11,6 +11,9 @@
 //!   `state_dict` and pickling.
 //! - `derive_seed` (Python): the core's named random streams, so that Python-side
 //!   evaluators seed episodes exactly as the core's run loop seeds evaluations.
+//! - `certify` (Python): the core's certification of candidate policies from their
+//!   per-trajectory returns (an upper confidence bound on each H, Bonferroni over the
+//!   candidates); `support` has a tuple form, see [`certify`].
 //! - [`envs`]: cce-rl's built-in tasks (`cce._core.Task`): batched evaluation of a
 //!   population and step-wise episodes for the Gymnasium environments of `cce.envs`.
 //!
@@ -18,6 +21,7 @@
 //! evaluators, the Gymnasium environments) live in `python/cce/`; the conversions
 //! shared by the classes are in `convert`.
 
+pub mod certify;
 mod convert;
 pub mod envs;
 pub mod optimizer;
@@ -55,6 +59,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<envs::PyNavEpisode>()?;
     m.add_class::<envs::PyLqrEpisode>()?;
     m.add_function(wrap_pyfunction!(derive_seed, m)?)?;
+    m.add_function(wrap_pyfunction!(certify::certify, m)?)?;
     m.add_function(wrap_pyfunction!(optimizer::_from_state_dict, m)?)?;
     Ok(())
 }

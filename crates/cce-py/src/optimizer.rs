@@ -53,14 +53,16 @@ macro_rules! each {
 ///
 /// `CCE(mean, std, *, bound, rho=0.1, n=100, beta=0.0, alpha=0.5, alpha_decay=0.0,
 /// lambda_=0.0, lambda_decay=0.0, weights="objective", temperature=1.0,
-/// variance_floor=1e-12, covariance="diag", seed=0, max_iterations=None,
+/// variance_floor=1e-12, archive=4, covariance="diag", seed=0, max_iterations=None,
 /// max_evaluations=None, max_trajectories=None, min_std=None, patience=None)`
 ///
 /// Maximises G(theta) subject to `H_j(theta) <= bound[j]`. `std` is a scalar or one
 /// value per dimension; `covariance` is "diag" or "full". `weights` is "objective" (the
 /// paper's G-weighting, which needs G > 0), "uniform", "rank" or "temperature"
 /// (w ∝ exp(G / T), T = `temperature` times the elites' standard deviation of G); all
-/// but "objective" take any finite G.
+/// but "objective" take any finite G. `archive` (>= 1) is how many of the best
+/// feasible samples (largest G) the optimizer keeps (`archive`): with the final mean,
+/// the candidates a certification re-evaluates (`cce.certify_run`).
 #[pyclass(module = "cce._core", name = "CCE")]
 pub struct PyCce {
     config: CceConfig,
@@ -153,7 +155,7 @@ impl PyCce {
     #[pyo3(signature = (
         mean, std, *, bound, rho = 0.1, n = 100, beta = 0.0, alpha = 0.5, alpha_decay = 0.0,
         lambda_ = 0.0, lambda_decay = 0.0, weights = "objective", temperature = 1.0,
-        variance_floor = 1e-12, covariance = "diag", seed = 0, max_iterations = None, max_evaluations = None,
+        variance_floor = 1e-12, archive = 4, covariance = "diag", seed = 0, max_iterations = None, max_evaluations = None,
         max_trajectories = None, min_std = None, patience = None
     ))]
     #[allow(clippy::too_many_arguments)]
@@ -171,6 +173,7 @@ impl PyCce {
         weights: &str,
         temperature: f64,
         variance_floor: f64,
+        archive: usize,
         covariance: &str,
         seed: u64,
         max_iterations: Option<u64>,
@@ -180,7 +183,7 @@ impl PyCce {
         patience: Option<u64>,
     ) -> PyResult<Self> {
         let schedules = (beta, alpha, alpha_decay, lambda_, lambda_decay);
-        let config = config(rho, n, schedules, (weights, temperature), variance_floor)?;
+        let config = config(rho, n, schedules, (weights, temperature), variance_floor, archive)?;
         let bounds = bounds_of(bound)?;
         let mean = vector("mean", &mean)?;
         let std = match std.extract::<f64>() {
@@ -352,6 +355,14 @@ impl PyCce {
     #[getter]
     fn best_feasible<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyAny>>> {
         each!(&self.inner, c => c.best_feasible()).map(|b| incumbent(py, b)).transpose()
+    }
+
+    /// The archive: the best feasible samples so far, largest G first (at most
+    /// `archive` of them), each a dict {theta, evaluation, iteration} like
+    /// `best_feasible` (its first entry).
+    #[getter]
+    fn archive<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyAny>>> {
+        each!(&self.inner, c => c.archive()).iter().map(|b| incumbent(py, b)).collect()
     }
 
     /// The report of the last `tell` as a dict, or None.

@@ -9,42 +9,38 @@ use cce_core::{
     BoxError, Cce, CceConfig, CceError, DiagGaussian, DistributionError, EliteWeights, Problem, StopRules,
 };
 
-/// CCE's config, the initial standard deviation and the stopping rules for nav.
+/// CCE's config, M, the initial standard deviation and the stopping rules for nav.
 #[derive(Clone, Debug, PartialEq)]
 pub struct NavCce {
     /// The CCE hyperparameters.
     pub cce: CceConfig,
+    /// M, trajectories per evaluation (the task's `trajectories`).
+    pub trajectories: usize,
     /// The initial distribution's standard deviation (isotropic around theta_0).
     pub initial_std: f64,
     /// The budget.
     pub stop: StopRules,
 }
 
-/// The defaults for nav experiments 1-4 (M = 10 trajectories per evaluation, from the
-/// task): n = 100 policies per iteration, rho = 0.1 (10 elites), alpha = 0.5 constant,
-/// lambda = 0, uniform elite weights, isotropic initial std 0.5 around theta_0, 150
-/// iterations (150,000 trajectories). With the paper's G-weighting and G = E[exp J] the
-/// weights of the elites differ by factors of e^(J_i - J_j), so the update follows the
-/// single best (noisy) sample; uniform weights make it a plain cross-entropy step and
-/// were needed for every seed to end feasible (see the crate's `examples/table.rs`).
-/// Tried on the 25 runs of the table (experiments 1-4 from a random infeasible policy
-/// and 1 from a feasible one, 5 seeds; H of the final mean on 200 fresh trajectories):
-/// G-weighting (alpha 0.5 for 100 iterations, or 0.3 for 150, std 0.3) ended
-/// infeasible in 15-17 of 25 runs and never reached feasibility in 5; uniform weights
-/// with (alpha, std) = (0.3, 0.3) and (0.3, 0.5) reached feasibility in 25/25 and ended
-/// feasible in 23/25; these defaults, (0.5, 0.5), reached it in 25/25 and ended
-/// feasible in 25/25.
+/// The defaults for every nav experiment: n = 100 policies per iteration, M = 1
+/// trajectory each, rho = 0.2 (20 elites), alpha = 0.8 constant, lambda = 0, uniform
+/// elite weights, isotropic initial std 0.3 around theta_0, 10,000 learning
+/// trajectories. One set for all experiments, chosen with `cce sweep` over n, M, rho,
+/// alpha and the std on the paper's five runs and two worlds of our own, by the worst
+/// certified count over the tasks, then the mean E\[J\]: `docs/tuning.md` has the study
+/// and how to rerun it.
 pub fn nav_cce() -> NavCce {
     NavCce {
         cce: CceConfig {
             n: 100,
-            rho: 0.1,
-            alpha: 0.5,
+            rho: 0.2,
+            alpha: 0.8,
             weights: EliteWeights::Uniform,
             ..CceConfig::default()
         },
-        initial_std: 0.5,
-        stop: StopRules { max_iterations: Some(150), ..StopRules::default() },
+        trajectories: 1,
+        initial_std: 0.3,
+        stop: StopRules { max_trajectories: Some(10_000), ..StopRules::default() },
     }
 }
 
@@ -69,20 +65,23 @@ pub enum PreRunError {
     NotFound(u64),
 }
 
+/// Iterations of the feasible pre-run at most.
+const PRE_RUN_ITERATIONS: u64 = 100;
+
 /// Trajectories a pre-run's candidate is checked on.
 const CHECK_TRAJECTORIES: usize = 200;
 
 /// A feasible initial policy (experiment 1 from a feasible start, Figure 1e): a short
 /// CCE pre-run with [`nav_cce`]'s settings from the random policy `init(seed)`,
 /// stopped at the first iteration whose distribution mean is feasible on 200 fresh
-/// trajectories; returns that mean. At most `max_iterations` of the defaults.
+/// trajectories; returns that mean. At most 100 iterations.
 pub fn feasible_initial_policy(task: &Task, seed: u64) -> Result<Vec<f64>, PreRunError> {
     let d = nav_cce();
     let params = d.cce.check(&[task.bound()])?;
     let theta0 = task.architecture().init(seed);
     let pre_seed = derive_seed(seed, Purpose::User, 0xFEA5, 0);
     let mut cce = Cce::new(params, DiagGaussian::isotropic(theta0, d.initial_std)?, pre_seed);
-    let budget = d.stop.max_iterations.unwrap_or(100);
+    let budget = PRE_RUN_ITERATIONS;
     for l in 1..=budget {
         let population = cce.ask();
         let seeds: Vec<u64> =

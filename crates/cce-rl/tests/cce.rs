@@ -9,7 +9,7 @@ fn reaches_feasibility(experiment: u32, seed: u64, iterations: u64) {
     let (theta0, _, h0) = defaults::infeasible_initial_policy(&task, seed).unwrap();
     assert!(h0 > task.bound(), "the initial policy must be infeasible: H = {h0}");
     let mut d = defaults::nav_cce();
-    d.stop.max_iterations = Some(iterations);
+    d.stop = cce_core::StopRules::iterations(iterations);
     let params = d.cce.check(&[task.bound()]).unwrap();
     let cce = Cce::new(params, DiagGaussian::isotropic(theta0, d.initial_std).unwrap(), 1000 + seed);
     let run = Executor::new(&task, cce, d.stop).unwrap().run().unwrap();
