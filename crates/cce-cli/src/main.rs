@@ -301,7 +301,8 @@ fn dispatch(cli: Cli) -> Result<()> {
                     );
                 }
                 let e = run::estimate_with(&exp, &saved.theta, seed, trajectories)?;
-                let exact = matches!(exp.task.config().scenario, cce_rl::ScenarioConfig::Lqr { exact: true, .. });
+                let exact =
+                    matches!(exp.task.config().scenario, cce_rl::ScenarioConfig::Lqr { exact: true, .. });
                 let c = if exact { None } else { Some(exp.task.certify(&[&saved.theta], seed, &certify)?) };
                 (e, c)
             };
