@@ -202,8 +202,8 @@ fn binomial_cdf(x: u64, n: u64, p: f64) -> f64 {
 }
 
 /// Maurer & Pontil (2009), Theorem 4, for values in [lo, hi] (n >= 2): with
-/// probability >= 1 - delta, E\[Z\] <= mean + sqrt(2 V ln(2/delta) / n)
-/// + 7 R ln(2/delta) / (3 (n - 1)), with V the unbiased sample variance and R = hi - lo.
+/// probability >= 1 - delta, E\[Z\] <= mean + sqrt(2 V ln(2/delta) / n) +
+/// 7 R ln(2/delta) / (3 (n - 1)), with V the unbiased sample variance and R = hi - lo.
 /// Capped at hi, which is always a valid bound.
 pub fn empirical_bernstein_upper(values: &[f64], lo: f64, hi: f64, delta: f64) -> f64 {
     let n = values.len() as f64;

@@ -90,16 +90,18 @@ class Spec:
 
 
 def evaluate_rows(env, spec: Spec, rows) -> list:
-    """rows: (index, theta, sample_seed). Returns (index, J (M,), Z (M, m)) per row."""
+    """rows: (key, theta, sample_seed, episodes), `episodes` a range of episode
+    numbers j, each run from env.reset(seed=derive_seed(sample_seed, "user", j, 0)).
+    Returns (key, J (len(episodes),), Z (len(episodes), m)) per row."""
     out = []
-    for index, theta, sample_seed in rows:
+    for key, theta, sample_seed, episodes in rows:
         act = spec.policy.bind(theta)
         js, zs = [], []
-        for j in range(spec.episodes):
+        for j in episodes:
             tr = run_episode(env, act, derive_seed(sample_seed, "user", j, 0), spec.max_steps)
             js.append(float(spec.objective(tr)))
             zs.append(np.atleast_1d(np.asarray(spec.cost(tr), dtype=np.float64)))
-        out.append((index, np.array(js), np.vstack(zs)))
+        out.append((key, np.array(js), np.vstack(zs)))
     return out
 
 
@@ -153,6 +155,9 @@ def chunks(rows: list, count: int) -> list:
 
 _worker = {}
 
+# Episodes per unit of work in `Evaluator.returns` (a row of `evaluate_rows`).
+_BLOCK = 50
+
 
 def _init_worker(env_fn, spec):
     _worker["env"] = env_fn()
@@ -199,17 +204,50 @@ class Evaluator:
         self._env = None
         self._pool = None
 
-    def rows(self, thetas, seed: int, iteration: int) -> list:
+    def _thetas(self, thetas) -> np.ndarray:
         thetas = np.asarray(thetas, dtype=np.float64)
         if thetas.ndim != 2:
             raise ValueError(f"thetas has shape {thetas.shape}, expected (n, D)")
         check_policy(self.spec.policy, thetas.shape[1])
-        return [(i, theta, derive_seed(seed, "evaluation", iteration, i)) for i, theta in enumerate(thetas)]
+        return thetas
+
+    def rows(self, thetas, seed: int, iteration: int) -> list:
+        episodes = range(self.spec.episodes)
+        return [
+            (i, theta, derive_seed(seed, "evaluation", iteration, i), episodes)
+            for i, theta in enumerate(self._thetas(thetas))
+        ]
 
     def evaluate(self, thetas, *, seed: int, iteration: int) -> Evaluations:
         """Evaluate the rows of `thetas` (n, D) as the population of `iteration`."""
         rows = self.rows(thetas, seed, iteration)
         return assemble(self._run(rows), len(rows), self.spec.episodes, self.temperature)
+
+    def returns(self, thetas, *, seed: int, episodes: int):
+        """Per-episode J (n, K) and Z (n, K, m) of the rows of `thetas` (n, D) on the
+        same K = `episodes` episodes: episode k starts from
+        env.reset(seed=derive_seed(seed, "user", k, 0)) for every row (what a
+        certification needs). The work is cut into blocks of episodes, which changes
+        no seed, so the numbers do not depend on the worker count."""
+        thetas, episodes = self._thetas(thetas), int(episodes)
+        if episodes < 1:
+            raise ValueError(f"episodes ({episodes}) must be at least 1")
+        starts = range(0, episodes, _BLOCK)
+        rows = [
+            ((i, start), theta, seed, range(start, min(start + _BLOCK, episodes)))
+            for i, theta in enumerate(thetas)
+            for start in starts
+        ]
+        blocks = {}
+        for key, js, zs in self._run(rows):
+            if key in blocks:
+                raise RuntimeError(f"episodes {key} were evaluated twice")
+            blocks[key] = (js, zs)
+        if len(blocks) != len(rows):
+            raise RuntimeError(f"{len(rows) - len(blocks)} blocks of episodes were not evaluated")
+        j = np.stack([np.concatenate([blocks[i, s][0] for s in starts]) for i in range(len(thetas))])
+        z = np.stack([np.concatenate([blocks[i, s][1] for s in starts]) for i in range(len(thetas))])
+        return j, z
 
     def _run(self, rows: list) -> list:
         if self.num_workers == 1:
