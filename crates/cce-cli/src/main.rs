@@ -110,7 +110,7 @@ enum Command {
         /// Seeds 0..K in every cell.
         #[arg(long, default_value_t = 5)]
         seeds: u64,
-        /// Learning trajectories per seed (replaces the file's [stop]).
+        /// Learning trajectories per seed (replaces the file's `[stop]`).
         #[arg(long, default_value_t = 10_000)]
         budget: u64,
         /// The sweep folder (default: results/sweep-NAME-TIME).

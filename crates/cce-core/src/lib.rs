@@ -18,7 +18,7 @@
 //! - [`run`]: the [`Executor`] that drives a [`Cce`] on a [`Problem`], with
 //!   [`StopRules`] and [`Observer`]s; [`rng`]: the named random streams.
 //! - [`confidence`]: upper confidence bounds on a cost's mean (Clopper-Pearson,
-//!   empirical Bernstein); [`certify`]: which candidate a run returns, with a
+//!   empirical Bernstein); [`mod@certify`]: which candidate a run returns, with a
 //!   statement "feasible with confidence 1 - delta" (Bonferroni over candidates).
 //! - [`testfns`]: problems with known optima (the constrained LQR of the spec).
 //!

@@ -40,6 +40,14 @@ pub(crate) fn certificate_to_py<'py>(py: Python<'py>, c: &Certificate) -> PyResu
     Ok(dict)
 }
 
+/// The two arrays of a (j, z) pair: any sequence of length two (tuple, list, array).
+fn pair<'py>(item: &Bound<'py, PyAny>) -> Option<(Floats<'py>, Floats<'py>)> {
+    if item.len().ok()? != 2 {
+        return None;
+    }
+    Some((item.get_item(0).ok()?.extract().ok()?, item.get_item(1).ok()?.extract().ok()?))
+}
+
 /// certify(candidates, bound, support, confidence=0.95) -> dict
 ///
 /// `candidates`: a list of (j, z) pairs of 1-D float arrays, each candidate's
@@ -63,16 +71,33 @@ pub(crate) fn certify<'py>(
     }
     let support = support_of(support)?;
     let mut returns = Vec::new();
-    for (i, item) in candidates.try_iter()?.enumerate() {
+    let items =
+        candidates.try_iter().map_err(|_| value_error("candidates must be a list of (j, z) pairs"))?;
+    for (i, item) in items.enumerate() {
         let item = item?;
-        let (j, z) = item.extract::<(Floats<'py>, Floats<'py>)>().map_err(|_| {
+        let (j, z) = pair(&item).ok_or_else(|| {
             let kind = item.get_type().name().map_or_else(|_| "?".to_string(), |n| n.to_string());
-            value_error(format!("candidate {i} must be a pair (j, z) of 1-D float arrays, got a {kind}"))
+            value_error(format!("candidate {i} must be a pair (j, z) of 1-D float arrays, got {kind}"))
         })?;
-        returns.push(CandidateReturns {
-            j: vector(&format!("candidate {i}'s j"), &j)?,
-            z: vector(&format!("candidate {i}'s z"), &z)?,
-        });
+        let (j, z) = (vector(&format!("candidate {i}'s j"), &j)?, vector(&format!("candidate {i}'s z"), &z)?);
+        // The core rejects unequal lengths too; here the message says which candidate.
+        if j.len() != z.len() {
+            return Err(value_error(format!(
+                "candidate {i} has {} values of j but {} of z",
+                j.len(),
+                z.len()
+            )));
+        }
+        if let Some(first) = returns.first().map(|c: &CandidateReturns| c.z.len()) {
+            if z.len() != first {
+                return Err(value_error(format!(
+                    "candidate {i} has {} trajectories, candidate 0 has {first}: every candidate must be \
+                     re-evaluated on the same trajectories",
+                    z.len()
+                )));
+            }
+        }
+        returns.push(CandidateReturns { j, z });
     }
     let certificate =
         py.detach(|| cce_core::certify(&returns, support, bound, confidence)).map_err(value_error)?;

@@ -74,3 +74,12 @@ def test_a_run_on_ray_equals_a_local_run():
         assert opt.trajectories == 3 * 10 * 2
         means.append(opt.mean)
     np.testing.assert_array_equal(means[0], means[1])
+
+
+def test_certification_returns_equal_local(population):
+    policy, thetas, _ = population
+    with cce.Evaluator(cartpole, policy) as local:
+        expected = local.returns(thetas[:3], seed=SEED, episodes=70)
+    got = RayEvaluator(cartpole, policy, num_workers=2).returns(thetas[:3], seed=SEED, episodes=70)
+    for a, b in zip(got, expected):
+        np.testing.assert_array_equal(a, b)

@@ -359,7 +359,7 @@ impl Task {
         Ok(())
     }
 
-    /// Certify candidate policies against H <= d ([`cce_core::certify`]): each is run on
+    /// Certify candidate policies against H <= d ([`cce_core::certify()`]): each is run on
     /// the same `config.trajectories` fresh start states of `seed`, a stream learning
     /// never uses. Not available in the exact lqr mode, whose H is known.
     pub fn certify(

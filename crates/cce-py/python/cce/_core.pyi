@@ -31,6 +31,7 @@ class CCE:
         weights: str = "objective",
         temperature: float = 1.0,
         variance_floor: float = 1e-12,
+        archive: int = 4,
         covariance: str = "diag",
         seed: int = 0,
         max_iterations: Optional[int] = None,
@@ -76,6 +77,9 @@ class CCE:
     @property
     def best_feasible(self) -> Optional[Dict[str, Any]]: ...
     @property
+    def archive(self) -> List[Dict[str, Any]]:
+        """The best feasible samples so far, largest G first (at most `archive`)."""
+    @property
     def report(self) -> Optional[Dict[str, Any]]: ...
     def state_dict(self) -> Dict[str, Any]: ...
     def load_state_dict(self, state: Dict[str, Any]) -> None: ...
@@ -106,6 +110,13 @@ class Task:
     def returns(
         self, theta: Sequence[float], seed: int, count: int
     ) -> Tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]: ...
+    @property
+    def cost_support(self) -> Optional[Tuple[str, float, float]]: ...
+    def certify(
+        self, thetas: _Floats, seed: int, trajectories: int = 1000, confidence: float = 0.95
+    ) -> Dict[str, Any]:
+        """cce-rl's certification against the task's bound, on the same `trajectories`
+        start states of `seed` for every row (the dict of `certify`)."""
     def forward(self, theta: Sequence[float], x: Sequence[float]) -> npt.NDArray[np.float64]: ...
     def nav_episode(self, seed: int) -> "NavEpisode": ...
     def lqr_episode(self, seed: int) -> "LqrEpisode": ...
@@ -122,5 +133,14 @@ class LqrEpisode:
 def derive_seed(seed: int, purpose: str, a: int, b: int) -> int:
     """The core's seed for the stream (seed, purpose, a, b); purpose: "sample",
     "evaluation", "mean_evaluation" or "user"."""
+
+def certify(
+    candidates: Sequence[Tuple[_Floats, _Floats]],
+    bound: float,
+    support: Optional[Tuple[str, float, float]],
+    confidence: float = 0.95,
+) -> Dict[str, Any]:
+    """Certify candidates from their per-trajectory (J, Z) on the same trajectories.
+    support: ("binary", lo, hi), ("interval", lo, hi) or None (unbounded)."""
 
 def _from_state_dict(state: Dict[str, Any]) -> CCE: ...

@@ -10,7 +10,8 @@
   J = exp(-c/10) and Z = sum u^2.
 - `evaluate(experiment, thetas, trajectories=10, seed=0, iteration=1)`: the Rust
   batched evaluation of a population on a built-in task, with the seeds of the core's
-  run loop; `TaskEvaluator` does the same for `cce.step`.
+  run loop; `TaskEvaluator` does the same for `cce.step` (and for
+  `cce.certify_run`, with the task's cost support).
 
 `env.reset(seed=s)` starts from the first start state of the evaluation seed s, so an
 episode equals trajectory 0 of `Task.returns(theta, s, M)`. Registered as
@@ -138,6 +139,20 @@ class TaskEvaluator:
     def evaluate(self, thetas, *, seed: int, iteration: int) -> TaskEvaluations:
         g, h, reported, m = self.task.evaluate(np.asarray(thetas, dtype=np.float64), seed, iteration)
         return TaskEvaluations(g, h[:, None], reported, int(m))
+
+    @property
+    def cost_support(self):
+        """The values Z can take, as `cce.certify` takes them (None: no known range)."""
+        return self.task.cost_support
+
+    def returns(self, thetas, *, seed: int, episodes: int):
+        """Per-trajectory J (n, K) and Z (n, K, 1) of each row on the same K = `episodes`
+        start states of the evaluation seed `seed` (as `cce.Evaluator.returns`)."""
+        thetas = np.asarray(thetas, dtype=np.float64)
+        if thetas.ndim != 2:
+            raise ValueError(f"thetas has shape {thetas.shape}, expected (n, D)")
+        pairs = [self.task.returns(theta, seed, int(episodes)) for theta in thetas]
+        return np.stack([j for j, _ in pairs]), np.stack([z for _, z in pairs])[:, :, None]
 
     def close(self) -> None:
         pass
