@@ -1,4 +1,4 @@
-//! `cce.certify`: the core's certification ([`cce_core::certify`]) on per-trajectory
+//! `cce.certify`: the core's certification ([`cce_core::certify()`]) on per-trajectory
 //! returns given as numpy arrays, and the cost support in its Python form.
 //!
 //! A support is `("binary", lo, hi)` (the cost takes only the values lo and hi:
