@@ -358,7 +358,7 @@ mod tests {
 
     #[test]
     fn errors_name_the_key_and_value() {
-        let text = BUILTIN[0].2.replace("rho = 0.1", "rho = \"high\"");
+        let text = BUILTIN[0].2.replace("rho = 0.2", "rho = \"high\"");
         let err = parse(&text).unwrap_err().to_string();
         assert!(err.contains("rho") && err.contains("high"), "{err}");
         let err = parse(&BUILTIN[0].2.replace("[cce]", "[cce]\nrhoo = 1")).unwrap_err().to_string();
