@@ -87,16 +87,8 @@ impl PyTask {
         seed: u64,
         iteration: u64,
     ) -> PyResult<(Array<'py>, Array<'py>, Option<Array<'py>>, u64)> {
+        let (n, dim) = self.rows_shape(&thetas, "n")?;
         let view = thetas.as_array();
-        let (n, dim) = match view.shape() {
-            [n, d] if *d == self.task.dim() => (*n, *d),
-            shape => {
-                return Err(value_error(format!(
-                    "thetas has shape {shape:?}, expected (n, {})",
-                    self.task.dim()
-                )))
-            }
-        };
         let population = Population { iteration, dim, thetas: view.iter().copied().collect() };
         let seeds: Vec<u64> =
             (0..n as u64).map(|i| derive_seed(seed, Purpose::Evaluation, iteration, i)).collect();
@@ -142,12 +134,8 @@ impl PyTask {
         trajectories: usize,
         confidence: f64,
     ) -> PyResult<Bound<'py, PyAny>> {
+        self.rows_shape(&thetas, "m")?;
         let view = thetas.as_array();
-        let dim = self.task.dim();
-        if !matches!(view.shape(), [_, d] if *d == dim) {
-            let shape = view.shape();
-            return Err(value_error(format!("thetas has shape {shape:?}, expected (m, {dim})")));
-        }
         let rows: Vec<Vec<f64>> = view.outer_iter().map(|row| row.iter().copied().collect()).collect();
         let refs: Vec<&[f64]> = rows.iter().map(Vec::as_slice).collect();
         let config = CertifyConfig { confidence, trajectories };
@@ -186,6 +174,18 @@ impl PyTask {
 #[pyclass(module = "cce._core", name = "NavEpisode")]
 pub struct PyNavEpisode {
     episode: Episode,
+}
+
+impl PyTask {
+    /// The (rows, D) shape of a 2-D array of policies, or a `ValueError` naming the
+    /// expected shape, with `rows` as the name of its first dimension.
+    fn rows_shape(&self, thetas: &Floats<'_>, rows: &str) -> PyResult<(usize, usize)> {
+        let dim = self.task.dim();
+        match thetas.as_array().shape() {
+            [n, d] if *d == dim => Ok((*n, dim)),
+            shape => Err(value_error(format!("thetas has shape {shape:?}, expected ({rows}, {dim})"))),
+        }
+    }
 }
 
 #[pymethods]
