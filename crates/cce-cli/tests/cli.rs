@@ -62,7 +62,17 @@ fn every_builtin_runs_and_its_outputs_agree() {
     let names: Vec<&str> = list.lines().map(|l| l.split_whitespace().next().unwrap()).collect();
     assert_eq!(
         names,
-        ["nav-exp1", "nav-exp1-feasible", "nav-exp2", "nav-exp3", "nav-exp4", "lqr", "lqr-exact"]
+        [
+            "nav-exp1",
+            "nav-exp1-feasible",
+            "nav-exp2",
+            "nav-exp3",
+            "nav-exp4",
+            "nav-world-a",
+            "nav-world-b",
+            "lqr",
+            "lqr-exact"
+        ]
     );
     for name in names {
         let file = tiny(name, &dir, 20, 3);
@@ -99,7 +109,13 @@ fn every_builtin_runs_and_its_outputs_agree() {
                 "--json",
             ]);
             let e: serde_json::Value = serde_json::from_slice(&e.stdout).unwrap();
-            assert!(e["objective"].as_f64().unwrap().is_finite());
+            assert!(e["estimate"]["objective"].as_f64().unwrap().is_finite());
+            // A certificate on the 20 trajectories, except for the exact lqr (H is known).
+            let certified = &e["certificate"];
+            assert_eq!(certified.is_null(), name == "lqr-exact", "{name}: {e}");
+            if !certified.is_null() {
+                assert_eq!(certified["trajectories"].as_u64(), Some(20), "{name}");
+            }
         }
         check_png(&out.join("curves.png"));
         assert!(std::fs::read_to_string(out.join("curves.svg")).unwrap().contains("<svg"));
@@ -342,7 +358,8 @@ fn baselines_write_the_same_outputs() {
                 "--json",
             ]);
             let e: serde_json::Value = serde_json::from_slice(&e.stdout).unwrap();
-            assert!(e["constraint"].as_f64().unwrap() <= 0.0);
+            assert!(e["estimate"]["constraint"].as_f64().unwrap() <= 0.0);
+            assert_eq!(e["certificate"]["candidates"].as_array().map(Vec::len), Some(1));
         }
         check_png(&out.join("curves.png"));
         check_png(&out.join("trajectories.png"));
@@ -371,7 +388,7 @@ fn baselines_write_the_same_outputs() {
 fn reproduce_figures_writes_the_report_and_both_figures() {
     let dir = scratch("reproduce");
     let out = dir.join("study");
-    run_ok(&["reproduce", "--quick", "--figures", "--budget", "200", "--out", out.to_str().unwrap(), "-q"]);
+    run_ok(&["reproduce", "--quick", "--figures", "--budgets", "200", "--out", out.to_str().unwrap(), "-q"]);
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     for experiment in ["nav-exp1", "nav-exp2", "nav-exp3", "nav-exp4", "nav-exp1-feasible"] {
         for algorithm in ["cce", "cpo", "trpo", "ppo_lagrangian"] {
@@ -379,7 +396,7 @@ fn reproduce_figures_writes_the_report_and_both_figures() {
                 report.contains(&format!("| {experiment} | {algorithm} |")),
                 "{experiment} {algorithm}:\n{report}"
             );
-            assert!(out.join(format!("{experiment}-{algorithm}")).join("summary.json").exists());
+            assert!(out.join(format!("{experiment}-{algorithm}-200")).join("summary.json").exists());
         }
     }
     assert!(report.contains("| nav-exp4 | trpo (J - 100 Z) |"), "{report}");
