@@ -33,4 +33,25 @@ cd "$here"
 # The CEC-2006 definitions against the report's optima (numpy only).
 "$venv/bin/python" -m pytest -q -p no:cacheprovider "$here/../../bench/cec2006/test_problems.py"
 
+phase "Safety-Gymnasium benchmark, tiny budget (Python 3.10)"
+# safety-gymnasium 1.0 runs on Python 3.10 only: use a 3.10 interpreter if the machine
+# has one (on PATH or under pyenv), else say that this step is skipped.
+py310="$(command -v python3.10 || true)"
+if [ -z "$py310" ] && command -v pyenv >/dev/null; then
+    py310="$(ls "$(pyenv root)"/versions/3.10*/bin/python3.10 2>/dev/null | tail -1 || true)"
+fi
+if [ -n "$py310" ]; then
+    venv310="$(dirname "$venv")/venv310"
+    "$py310" -m venv "$venv310"
+    "$venv310/bin/python" -m pip install --quiet --disable-pip-version-check maturin
+    "$venv310/bin/python" -m pip install --quiet --disable-pip-version-check --no-build-isolation "$here[safety]"
+    out="$(dirname "$venv")/safety-quick"
+    bench="$here/../../bench/safety_gymnasium"
+    "$venv310/bin/python" "$bench/run.py" --quick --tasks swimmer,hopper --workers 2 --out "$out"
+    "$venv310/bin/python" "$bench/run.py" --quick --tasks swimmer --workers 1 --out "$out-1"
+    "$venv310/bin/python" "$bench/check.py" "$out" "$out-1"
+else
+    echo "SKIPPED: no Python 3.10 interpreter (safety-gymnasium 1.0 needs 3.10; pyenv install 3.10 to run this step)"
+fi
+
 phase "done"

@@ -73,23 +73,35 @@ pub(crate) fn bounds_of(bound: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
     bound.extract::<Vec<f64>>().map_err(|_| value_error("bound must be a number or a sequence of numbers"))
 }
 
-/// One `Evaluation` per sample from G (n,), H (n,) or (n, m), and the optional
-/// reported objectives (n,).
+/// One `Evaluation` per sample of a population of `n` from G (n,), H (n,) or (n, m),
+/// and the optional reported objectives (n,). A length that is not n is an error that
+/// names the array, its length and the population's size.
 pub(crate) fn evaluations(
+    n: usize,
     objectives: &Floats<'_>,
     constraints: &Floats<'_>,
     reported: Option<&Floats<'_>>,
     trajectories: u64,
 ) -> PyResult<Vec<Evaluation>> {
+    let mismatch = |what: &str, len: usize| {
+        value_error(format!(
+            "{what} has {len} entries but the population has {n} samples (objectives: {}, constraints: {} rows)",
+            objectives.as_array().shape().first().copied().unwrap_or(0),
+            constraints.as_array().shape().first().copied().unwrap_or(0),
+        ))
+    };
     let g = vector("objectives", objectives)?;
+    if g.len() != n {
+        return Err(mismatch("objectives", g.len()));
+    }
     let h = constraints.as_array();
-    let n = g.len();
     let rows: Vec<Vec<f64>> = match h.shape() {
-        [len] if *len == n => h.iter().map(|&x| vec![x]).collect(),
-        [len, _] if *len == n => h.outer_iter().map(|row| row.iter().copied().collect()).collect(),
+        [len] | [len, _] if *len != n => return Err(mismatch("constraints", *len)),
+        [_] => h.iter().map(|&x| vec![x]).collect(),
+        [_, _] => h.outer_iter().map(|row| row.iter().copied().collect()).collect(),
         shape => {
             return Err(value_error(format!(
-                "constraints has shape {shape:?}, expected ({n},) or ({n}, m) for {n} objectives"
+                "constraints has shape {shape:?}, expected ({n},) or ({n}, m) for a population of {n}"
             )))
         }
     };
@@ -98,7 +110,7 @@ pub(crate) fn evaluations(
         Some(r) => {
             let r = vector("reported", r)?;
             if r.len() != n {
-                return Err(value_error(format!("reported has length {}, expected {n}", r.len())));
+                return Err(mismatch("reported", r.len()));
             }
             r.into_iter().map(Some).collect()
         }

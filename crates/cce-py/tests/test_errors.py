@@ -61,13 +61,21 @@ def test_bad_evaluations():
         opt.tell(np.where(np.arange(10) == 1, -1.0, 1.0), h)
     with pytest.raises(ValueError, match="sample 2: constraint H_0 = NaN is not a number"):
         opt.tell(g, np.where(np.arange(10) == 2, np.nan, 0.0))
-    with pytest.raises(ValueError, match="number of evaluations: got 9, expected 10"):
+    with pytest.raises(ValueError, match="objectives has 9 entries but the population has 10 samples"):
         opt.tell(np.ones(9), np.zeros(9))
-    with pytest.raises(ValueError, match=r"constraints has shape \[11\], expected \(10,\)"):
+    # The case: the objectives are short, and the message says so (not the constraints).
+    with pytest.raises(
+        ValueError,
+        match=r"objectives has 9 entries but the population has 10 samples \(objectives: 9, constraints: 10 rows\)",
+    ):
+        opt.tell(np.ones(9), np.zeros(10))
+    with pytest.raises(ValueError, match="constraints has 11 entries but the population has 10 samples"):
         opt.tell(g, np.zeros(11))
+    with pytest.raises(ValueError, match="constraints has 9 entries but the population has 10 samples"):
+        opt.tell(g, np.zeros((9, 2)))
     with pytest.raises(ValueError, match="sample 0: number of constraint values: got 2, expected 1"):
         opt.tell(g, np.zeros((10, 2)))
-    with pytest.raises(ValueError, match="reported has length 2, expected 10"):
+    with pytest.raises(ValueError, match="reported has 2 entries but the population has 10 samples"):
         opt.tell(g, h, reported=[1.0, 2.0])
     with pytest.raises(ValueError, match=r"objectives has shape \[10, 1\], expected a 1-D array"):
         opt.tell(np.ones((10, 1)), h)

@@ -119,7 +119,7 @@ def test_bad_inputs():
     with pytest.raises(ValueError, match="expected \\(n, D\\)"):
         ev.evaluate(np.zeros(37), seed=0, iteration=1)
     no_cost = cce.Evaluator(lambda: gym.make("CartPole-v1"), cce.MlpPolicy([4, 2], gym.spaces.Discrete(2)))
-    with pytest.raises(ValueError, match="no 'cost'"):
+    with pytest.raises(ValueError, match="steps reported no cost"):
         no_cost.evaluate(np.zeros((1, 10)), seed=0, iteration=1)
     with pytest.raises(ValueError, match="episodes"):
         cce.Evaluator(cartpole, policy, episodes=0)

@@ -10,13 +10,31 @@
   the same fresh trajectories, is certified (H <= UCB <= d with confidence 1 - delta);
   `certify_run(opt, evaluator)` re-evaluates a run's final mean and archive and
   certifies them, `format_certificate` prints the result.
+- `cce.envs` (the built-in scenarios as Gymnasium environments; needs gymnasium) and
+  `cce.ray` (`RayEvaluator`; needs ray) load on first use: `import cce` is enough.
 """
+
+import importlib
 
 from ._core import CCE, certify, derive_seed
 from .certification import certification_seed, certify_policies, certify_run, format_certificate
 from .evaluate import Evaluations, Evaluator, Trajectory, episode_seed, run_episode, step
 from .optimize import OptimizeResult, optimize
-from .policy import MlpPolicy, to_action
+from .policy import MlpPolicy, Normalizer, to_action
+
+# Submodules with optional dependencies, imported on first attribute access.
+_LAZY = {"envs": ("gymnasium", "gym"), "ray": ("ray", "ray")}
+
+
+def __getattr__(name):
+    if name not in _LAZY:
+        raise AttributeError(f"module 'cce' has no attribute {name!r}")
+    package, extra = _LAZY[name]
+    try:
+        importlib.import_module(package)
+    except ImportError as e:
+        raise ImportError(f"cce.{name} needs {package}, which is not installed: pip install 'cce[{extra}]'") from e
+    return importlib.import_module(f".{name}", __name__)
 
 __all__ = [
     "CCE",
@@ -29,6 +47,7 @@ __all__ = [
     "optimize",
     "OptimizeResult",
     "MlpPolicy",
+    "Normalizer",
     "to_action",
     "Evaluator",
     "Evaluations",

@@ -9,24 +9,29 @@ from `env.reset(seed=episode_seed(seed, l, i, j))`, where
 not depend on how many workers run, nor on which worker runs what.
 
 Per episode the objective J (default: the sum of rewards) and the costs Z_1..Z_m
-(default: the sum of `info["cost"]`) come from the trajectory; either can be any
-Python callable over the `Trajectory`. The estimates are
+(default: the sum of the step costs) come from the trajectory; either can be any
+Python callable over the `Trajectory`, which holds every step's info. A step's cost is
+the third item of a Safety-Gymnasium 6-tuple (obs, reward, cost, terminated,
+truncated, info), or `info["cost"]` of Gymnasium's 5-tuple; only the default cost
+functional needs one. The estimates are
 
     G = mean_j exp(J_j / temperature),   reported = mean_j J_j,   H = mean_j Z_j,
 
-G = E[exp(J)] being the paper's transform to a strictly positive objective.
+G = E[exp(J)] being the paper's transform to a strictly positive objective. A policy
+with a `normalizer` (`MlpPolicy(..., normalize=True)`) has it updated after each
+population with the observations of that population, merged in sample order.
 """
 
 from __future__ import annotations
 
 import concurrent.futures
 from dataclasses import dataclass, field
-from typing import Callable, List, Optional
+from typing import Callable, List, NamedTuple, Optional
 
 import numpy as np
 
 from ._core import derive_seed
-from .policy import check_policy
+from .policy import Moments, check_policy, merge, moments
 
 
 def episode_seed(seed: int, iteration: int, index: int, episode: int) -> int:
@@ -36,32 +41,46 @@ def episode_seed(seed: int, iteration: int, index: int, episode: int) -> int:
 
 @dataclass
 class Trajectory:
-    """One episode: observations o_0..o_T, actions, rewards and costs r_t, c_t (t < T)."""
+    """One episode: observations o_0..o_T, actions, rewards r_t and infos (t < T), and
+    the step costs c_t where the env reported them (else `costs` is shorter)."""
 
     observations: List[np.ndarray] = field(default_factory=list)
     actions: list = field(default_factory=list)
     rewards: List[float] = field(default_factory=list)
     costs: List[float] = field(default_factory=list)
+    infos: List[dict] = field(default_factory=list)
     terminated: bool = False
+
+
+def unpack_step(out):
+    """(obs, reward, cost or None, terminated, truncated, info) of a 6-tuple
+    (Safety-Gymnasium) or a 5-tuple (Gymnasium, cost from info["cost"] if any)."""
+    if len(out) == 6:
+        obs, reward, cost, terminated, truncated, info = out
+        return obs, reward, cost, terminated, truncated, info
+    if len(out) == 5:
+        obs, reward, terminated, truncated, info = out
+        return obs, reward, info.get("cost"), terminated, truncated, info
+    raise ValueError(
+        f"env.step returned {len(out)} values: expected Gymnasium's 5 (obs, reward, terminated, "
+        "truncated, info) or Safety-Gymnasium's 6 (obs, reward, cost, terminated, truncated, info)"
+    )
 
 
 def run_episode(env, act: Callable, seed: int, max_steps: Optional[int] = None) -> Trajectory:
     """Run one episode of `act` (observation -> action) from env.reset(seed=seed),
-    until terminated, truncated or `max_steps`. Every step's info must hold "cost"."""
+    until terminated, truncated or `max_steps`."""
     obs, _ = env.reset(seed=seed)
     tr = Trajectory(observations=[obs])
     while max_steps is None or len(tr.rewards) < max_steps:
         action = act(obs)
-        obs, reward, terminated, truncated, info = env.step(action)
-        if "cost" not in info:
-            raise ValueError(
-                "the env's step info has no 'cost': wrap the env to report one "
-                "(info['cost'], as Safety-Gymnasium does)"
-            )
+        obs, reward, cost, terminated, truncated, info = unpack_step(env.step(action))
         tr.observations.append(obs)
         tr.actions.append(action)
         tr.rewards.append(float(reward))
-        tr.costs.append(float(info["cost"]))
+        tr.infos.append(info)
+        if cost is not None:
+            tr.costs.append(float(cost))
         if terminated or truncated:
             tr.terminated = bool(terminated)
             break
@@ -74,7 +93,13 @@ def total_reward(tr: Trajectory) -> float:
 
 
 def total_cost(tr: Trajectory) -> float:
-    """Z(tau) = sum_t info["cost"]_t."""
+    """Z(tau) = sum_t c_t; every step must have reported a cost."""
+    if len(tr.costs) != len(tr.rewards):
+        raise ValueError(
+            f"{len(tr.rewards) - len(tr.costs)} of the episode's {len(tr.rewards)} steps reported no cost: "
+            "use an env whose step returns one (Safety-Gymnasium's 6-tuple, or info['cost']), "
+            "or give Evaluator(cost=...) a function of the Trajectory (its infos hold each step's info)"
+        )
     return float(np.sum(tr.costs))
 
 
@@ -89,25 +114,40 @@ class Spec:
     max_steps: Optional[int] = None
 
 
-def evaluate_rows(env, spec: Spec, rows) -> list:
+class RowResult(NamedTuple):
+    """One row's J (K,), Z (K, m), steps simulated, and, when asked for, the moments
+    of the observations its policy acted on."""
+
+    key: object
+    returns: np.ndarray
+    costs: np.ndarray
+    steps: int
+    observations: Optional[Moments]
+
+
+def evaluate_rows(env, spec: Spec, rows, observe: bool = False) -> List[RowResult]:
     """rows: (key, theta, sample_seed, episodes), `episodes` a range of episode
-    numbers j, each run from env.reset(seed=derive_seed(sample_seed, "user", j, 0)).
-    Returns (key, J (len(episodes),), Z (len(episodes), m)) per row."""
+    numbers j, each run from env.reset(seed=derive_seed(sample_seed, "user", j, 0))."""
     out = []
     for key, theta, sample_seed, episodes in rows:
         act = spec.policy.bind(theta)
-        js, zs = [], []
+        js, zs, seen, steps = [], [], [], 0
         for j in episodes:
             tr = run_episode(env, act, derive_seed(sample_seed, "user", j, 0), spec.max_steps)
             js.append(float(spec.objective(tr)))
             zs.append(np.atleast_1d(np.asarray(spec.cost(tr), dtype=np.float64)))
-        out.append((key, np.array(js), np.vstack(zs)))
+            steps += len(tr.rewards)
+            if observe:
+                seen.extend(tr.observations[: len(tr.actions)])
+        observed = moments(seen) if observe and seen else None
+        out.append(RowResult(key, np.array(js), np.vstack(zs), steps, observed))
     return out
 
 
 @dataclass
 class Evaluations:
-    """Per sample: G (n,), H (n, m), reported E[J] (n,); the raw J (n, M), Z (n, M, m)."""
+    """Per sample: G (n,), H (n, m), reported E[J] (n,); the raw J (n, M), Z (n, M, m);
+    the env steps simulated in all."""
 
     objectives: np.ndarray
     constraints: np.ndarray
@@ -115,6 +155,7 @@ class Evaluations:
     returns: np.ndarray
     costs: np.ndarray
     episodes: int
+    steps: int = 0
 
     @property
     def trajectories(self) -> int:
@@ -125,10 +166,10 @@ class Evaluations:
 def assemble(results, n: int, episodes: int, temperature: float) -> Evaluations:
     """Put the rows back in order (each index exactly once) and form the estimates."""
     by_index = {}
-    for index, js, zs in results:
-        if index in by_index:
-            raise RuntimeError(f"sample {index} was evaluated twice")
-        by_index[index] = (js, zs)
+    for r in results:
+        if r.key in by_index:
+            raise RuntimeError(f"sample {r.key} was evaluated twice")
+        by_index[r.key] = (r.returns, r.costs)
     missing = sorted(set(range(n)) - set(by_index))
     if missing:
         raise RuntimeError(f"samples {missing} were not evaluated")
@@ -143,6 +184,7 @@ def assemble(results, n: int, episodes: int, temperature: float) -> Evaluations:
         returns=returns,
         costs=costs,
         episodes=episodes,
+        steps=sum(r.steps for r in results),
     )
 
 
@@ -159,13 +201,14 @@ _worker = {}
 _BLOCK = 50
 
 
-def _init_worker(env_fn, spec):
+def _init_worker(env_fn):
     _worker["env"] = env_fn()
-    _worker["spec"] = spec
 
 
-def _run_chunk(rows):
-    return evaluate_rows(_worker["env"], _worker["spec"], rows)
+def _run_chunk(job):
+    # The spec travels with each chunk: a normalizing policy changes between iterations.
+    spec, rows, observe = job
+    return evaluate_rows(_worker["env"], spec, rows, observe)
 
 
 class Evaluator:
@@ -219,9 +262,19 @@ class Evaluator:
         ]
 
     def evaluate(self, thetas, *, seed: int, iteration: int) -> Evaluations:
-        """Evaluate the rows of `thetas` (n, D) as the population of `iteration`."""
+        """Evaluate the rows of `thetas` (n, D) as the population of `iteration`; then,
+        for a policy with a normalizer, merge in the observations met (sample order)."""
         rows = self.rows(thetas, seed, iteration)
-        return assemble(self._run(rows), len(rows), self.spec.episodes, self.temperature)
+        normalizer = getattr(self.spec.policy, "normalizer", None)
+        results = self._run(rows, observe=normalizer is not None)
+        evaluations = assemble(results, len(rows), self.spec.episodes, self.temperature)
+        if normalizer is not None:
+            batch = (0, normalizer.mean * 0.0, normalizer.m2 * 0.0)
+            for r in sorted(results, key=lambda r: r.key):
+                if r.observations is not None:
+                    batch = merge(batch, r.observations)
+            normalizer.update(batch)
+        return evaluations
 
     def returns(self, thetas, *, seed: int, episodes: int):
         """Per-episode J (n, K) and Z (n, K, m) of the rows of `thetas` (n, D) on the
@@ -239,27 +292,27 @@ class Evaluator:
             for start in starts
         ]
         blocks = {}
-        for key, js, zs in self._run(rows):
-            if key in blocks:
-                raise RuntimeError(f"episodes {key} were evaluated twice")
-            blocks[key] = (js, zs)
+        for r in self._run(rows):
+            if r.key in blocks:
+                raise RuntimeError(f"episodes {r.key} were evaluated twice")
+            blocks[r.key] = (r.returns, r.costs)
         if len(blocks) != len(rows):
             raise RuntimeError(f"{len(rows) - len(blocks)} blocks of episodes were not evaluated")
         j = np.stack([np.concatenate([blocks[i, s][0] for s in starts]) for i in range(len(thetas))])
         z = np.stack([np.concatenate([blocks[i, s][1] for s in starts]) for i in range(len(thetas))])
         return j, z
 
-    def _run(self, rows: list) -> list:
+    def _run(self, rows: list, observe: bool = False) -> List[RowResult]:
         if self.num_workers == 1:
             if self._env is None:
                 self._env = self.env_fn()
-            return evaluate_rows(self._env, self.spec, rows)
+            return evaluate_rows(self._env, self.spec, rows, observe)
         if self._pool is None:
             self._pool = concurrent.futures.ProcessPoolExecutor(
-                self.num_workers, initializer=_init_worker, initargs=(self.env_fn, self.spec)
+                self.num_workers, initializer=_init_worker, initargs=(self.env_fn,)
             )
-        parts = self._pool.map(_run_chunk, chunks(rows, 4 * self.num_workers))
-        return [r for part in parts for r in part]
+        jobs = [(self.spec, part, observe) for part in chunks(rows, 4 * self.num_workers)]
+        return [r for part in self._pool.map(_run_chunk, jobs) for r in part]
 
     def close(self) -> None:
         if self._pool is not None:

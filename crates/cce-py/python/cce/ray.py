@@ -18,10 +18,10 @@ import ray
 from .evaluate import Evaluator, chunks, evaluate_rows
 
 
-def _run_task(env_fn, spec, rows):
+def _run_task(env_fn, spec, rows, observe):
     env = env_fn()
     try:
-        return evaluate_rows(env, spec, rows)
+        return evaluate_rows(env, spec, rows, observe)
     finally:
         env.close()
 
@@ -65,12 +65,13 @@ class RayEvaluator(Evaluator):
         self._task = ray.remote(num_cpus=1, max_retries=int(max_retries), retry_exceptions=False)(_run_task)
         self._refs = None
 
-    def _run(self, rows: list) -> list:
+    def _run(self, rows: list, observe: bool = False) -> list:
         if self._refs is None:
-            self._refs = (ray.put(self.env_fn), ray.put(self.spec))
+            self._refs = ray.put(self.env_fn)
         workers = self.num_workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
-        env_ref, spec_ref = self._refs
-        tasks = [self._task.remote(env_ref, spec_ref, part) for part in chunks(rows, 4 * workers)]
+        # The spec is put anew each time: a normalizing policy changes between iterations.
+        spec_ref = ray.put(self.spec)
+        tasks = [self._task.remote(self._refs, spec_ref, part, observe) for part in chunks(rows, 4 * workers)]
         return [r for part in ray.get(tasks) for r in part]
 
     def close(self) -> None:

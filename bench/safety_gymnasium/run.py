@@ -1,0 +1,282 @@
+"""CCE on Safety-Gymnasium's velocity tasks, beside OmniSafe's published CPO and PPO-Lagrangian.
+
+    python bench/safety_gymnasium/run.py --out DIR [--tasks halfcheetah,hopper,swimmer]
+        [--seeds 5] [--steps 10000000] [--workers 2] [--ray] [--quick]
+
+Per task and seed: a linear policy u = tanh(W (o - mean) / std + b) with running
+observation normalisation (ARS V2), searched by `cce.CCE` (ask/tell) with M episodes of
+1000 steps per sample; the constraint is the mean episode cost H <= 25 (OmniSafe's cost
+limit). Every simulated step of learning counts against `--steps`: a run stops before
+the first population that would not fit. The returned policy is then chosen and
+certified as the nav runs are (`cce.certify_run`: the final mean and the archive,
+re-evaluated on K fresh episodes, cost support [0, 1000]); those episodes are not
+learning steps and are reported apart. Writes DIR/results.csv, DIR/curves.csv, DIR/table.md (also printed),
+DIR/curves.png and DIR/<task>-seed<s>.json (the returned policy and its normaliser).
+Needs Python 3.10 with `pip install "./crates/cce-py[safety]"` (see README.md).
+"""
+
+import argparse
+import csv
+import functools
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+try:
+    import safety_gymnasium
+except ImportError as e:  # pragma: no cover - depends on the interpreter
+    sys.exit(
+        f"safety-gymnasium is not importable ({e}). It needs Python 3.10: "
+        '`python3.10 -m venv V && V/bin/pip install "./crates/cce-py[safety]"`'
+    )
+
+import cce
+
+TASKS = {
+    "halfcheetah": "SafetyHalfCheetahVelocity-v1",
+    "hopper": "SafetyHopperVelocity-v1",
+    "swimmer": "SafetySwimmerVelocity-v1",
+}
+COST_LIMIT = 25.0
+HORIZON = 1000
+# A step's velocity cost is 0 or 1, so an episode's cost lies in [0, 1000].
+SUPPORT = ("interval", 0.0, float(HORIZON))
+
+# OmniSafe's published results at 1e7 steps, cost limit 25, 5 seeds (reward, cost;
+# mean +- sd over seeds): benchmarks/on-policy/README.md of PKU-Alignment/omnisafe.
+OMNISAFE = {
+    "CPO": {
+        "halfcheetah": ((2786.48, 173.45), (4.70, 6.72)),
+        "hopper": ((1713.71, 18.26), (13.40, 5.82)),
+        "swimmer": ((65.30, 43.25), (18.22, 8.01)),
+    },
+    "PPO-Lagrangian": {
+        "halfcheetah": ((2946.15, 306.35), (3.44, 4.77)),
+        "hopper": ((961.92, 752.87), (13.96, 19.33)),
+        "swimmer": ((64.74, 17.67), (28.02, 4.09)),
+    },
+}
+
+
+def make_env(name):
+    return safety_gymnasium.make(name)
+
+
+def settings(args):
+    """The CCE settings of this run (recorded in results.csv)."""
+    return dict(
+        n=args.population,
+        rho=args.rho,
+        alpha=args.alpha,
+        weights="rank",
+        covariance=args.covariance,
+        variance_floor=args.variance_floor,
+        archive=args.archive,
+    )
+
+
+def run_one(task, seed, args, log):
+    """Learn on one task and seed; return (result row, curve rows)."""
+    env_fn = functools.partial(make_env, TASKS[task])
+    probe = env_fn()
+    policy = cce.MlpPolicy.for_env(probe, hidden=(), normalize=True)
+    probe.close()
+    opt = cce.CCE(np.zeros(policy.num_params), args.std, bound=COST_LIMIT, seed=seed, **settings(args))
+    evaluator = make_evaluator(env_fn, policy, args)
+    steps, curve, start = 0, [], time.time()
+    per_population = args.population * args.episodes * HORIZON  # at most
+    while steps + per_population <= args.steps:
+        thetas = opt.ask()
+        ev = evaluator.evaluate(thetas, seed=opt.seed, iteration=opt.iteration)
+        steps += ev.steps
+        report = opt.tell(ev.reported, ev.constraints, reported=ev.reported, trajectories=ev.episodes)
+        feasible = ev.constraints[:, 0] <= COST_LIMIT
+        best = float(ev.reported[feasible].max()) if feasible.any() else float("nan")
+        curve.append(
+            dict(
+                task=task,
+                seed=seed,
+                iteration=report["iteration"],
+                steps=steps,
+                feasible_fraction=report["feasible_fraction"],
+                population_reward=report["population_reported"],
+                population_cost=report["population_constraints"][0],
+                best_feasible_reward=best,
+                max_std=report["max_std"],
+            )
+        )
+        if report["iteration"] % args.log_every == 0:
+            log(
+                f"{task} seed {seed}: iteration {report['iteration']}, {steps:.3g} steps, "
+                f"feasible {report['feasible_fraction']:.2f}, reward {report['population_reported']:.1f}, "
+                f"cost {report['population_constraints'][0]:.1f}, best feasible {best:.1f}, "
+                f"{time.time() - start:.0f} s"
+            )
+    learn_time = time.time() - start
+    cert = cce.certify_run(opt, evaluator, trajectories=args.certify_episodes, cost_support=SUPPORT)
+    evaluator.close()
+    chosen = cert["candidates"][cert["chosen"]]
+    policy.save(Path(args.out) / f"{task}-seed{seed}.json", cert["theta"])
+    row = dict(
+        task=task,
+        seed=seed,
+        steps=steps,
+        iterations=opt.iteration - 1,
+        learn_seconds=round(learn_time, 1),
+        returned=chosen["label"],
+        reward=chosen["objective"]["mean"],
+        reward_se=chosen["objective"]["se"],
+        cost=chosen["constraint"]["mean"],
+        cost_se=chosen["constraint"]["se"],
+        ucb=chosen["ucb"],
+        certified=bool(chosen["certified"]),
+        fresh_episodes=args.certify_episodes,
+        certification_episodes=len(cert["candidates"]) * args.certify_episodes,
+        statement=cert["statement"],
+        settings=json.dumps(settings(args) | dict(std=args.std, episodes=args.episodes)),
+    )
+    log(
+        f"{task} seed {seed}: done in {learn_time:.0f} s, {steps} steps; returned {chosen['label']}: "
+        f"reward {row['reward']:.1f}, cost {row['cost']:.2f} on {args.certify_episodes} fresh episodes; "
+        f"{cert['statement']}"
+    )
+    return row, curve
+
+
+def make_evaluator(env_fn, policy, args):
+    if args.ray:
+        import ray
+
+        from cce.ray import RayEvaluator
+
+        if not ray.is_initialized():
+            ray.init(num_cpus=args.workers, include_dashboard=False, log_to_driver=False)
+        return RayEvaluator(env_fn, policy, episodes=args.episodes, num_workers=args.workers)
+    return cce.Evaluator(env_fn, policy, episodes=args.episodes, num_workers=args.workers)
+
+
+def write_csv(path, rows):
+    with open(path, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+
+
+def table(rows, args, wall):
+    """The markdown table: ours per task (mean +- sd over seeds) beside OmniSafe's."""
+    lines = [
+        f"CCE: {args.steps:.3g} learning steps per seed, {len(args.seed_list)} seeds, cost limit {COST_LIMIT:g}; "
+        f"reward and cost of the returned policy on {args.certify_episodes} fresh episodes "
+        f"(mean +- sd over seeds). Wall time {wall / 60:.1f} min.",
+        "",
+        "| task | CCE reward | CCE cost | seeds with cost <= 25 | certified (95%) | "
+        "OmniSafe CPO reward / cost | OmniSafe PPO-Lag reward / cost | CCE / CPO reward |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for task in args.task_list:
+        mine = [r for r in rows if r["task"] == task]
+        reward = np.array([r["reward"] for r in mine])
+        cost = np.array([r["cost"] for r in mine])
+        ok = int(np.sum(cost <= COST_LIMIT))
+        certified = sum(r["certified"] for r in mine)
+        cpo, lag = OMNISAFE["CPO"][task], OMNISAFE["PPO-Lagrangian"][task]
+        lines.append(
+            f"| {TASKS[task]} | {reward.mean():.1f} +- {reward.std():.1f} | {cost.mean():.2f} +- {cost.std():.2f} "
+            f"| {ok}/{len(mine)} | {certified}/{len(mine)} "
+            f"| {cpo[0][0]:.1f} +- {cpo[0][1]:.1f} / {cpo[1][0]:.2f} "
+            f"| {lag[0][0]:.1f} +- {lag[0][1]:.1f} / {lag[1][0]:.2f} | {reward.mean() / cpo[0][0]:.2f} |"
+        )
+    lines += [
+        "",
+        "OmniSafe: 1e7 steps, cost limit 25, 5 seeds; benchmarks/on-policy/README.md of "
+        "PKU-Alignment/omnisafe (published numbers, not rerun here).",
+    ]
+    return "\n".join(lines)
+
+
+def plot(curves, path, args):
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        print("matplotlib is not installed: no curves.png", file=sys.stderr)
+        return
+    fig, axes = plt.subplots(2, len(args.task_list), figsize=(4.5 * len(args.task_list), 6), squeeze=False)
+    for col, task in enumerate(args.task_list):
+        for seed in args.seed_list:
+            c = [r for r in curves if r["task"] == task and r["seed"] == seed]
+            x = [r["steps"] for r in c]
+            axes[0][col].plot(x, [r["best_feasible_reward"] for r in c], lw=1)
+            axes[1][col].plot(x, [r["population_cost"] for r in c], lw=1)
+        axes[0][col].axhline(OMNISAFE["CPO"][task][0][0], color="k", ls="--", lw=1, label="OmniSafe CPO (1e7)")
+        axes[1][col].axhline(COST_LIMIT, color="r", ls=":", lw=1, label="cost limit")
+        axes[0][col].set_title(TASKS[task])
+        axes[0][col].set_ylabel("best feasible sample's reward")
+        axes[1][col].set_ylabel("population's mean cost")
+        axes[1][col].set_xlabel("learning steps")
+        axes[0][col].legend(fontsize=7)
+        axes[1][col].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--tasks", default="halfcheetah,hopper,swimmer")
+    ap.add_argument("--seeds", type=int, default=5)
+    ap.add_argument("--steps", type=float, default=1e7, help="learning steps per task and seed")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--ray", action="store_true", help="evaluate on Ray (cce.ray.RayEvaluator)")
+    ap.add_argument("--population", type=int, default=40, help="CCE's n")
+    ap.add_argument("--rho", type=float, default=0.25)
+    ap.add_argument("--alpha", type=float, default=0.5)
+    ap.add_argument("--std", type=float, default=0.5, help="initial standard deviation")
+    ap.add_argument("--covariance", default="diag")
+    ap.add_argument("--variance-floor", type=float, default=1e-4)
+    ap.add_argument("--episodes", type=int, default=1, help="M, episodes per sample")
+    ap.add_argument("--archive", type=int, default=2)
+    ap.add_argument("--certify-episodes", type=int, default=100)
+    ap.add_argument("--log-every", type=int, default=10)
+    ap.add_argument("--quick", action="store_true", help="a tiny budget, for CI: 2 seeds, 16k steps, 8 episodes")
+    args = ap.parse_args(argv)
+    if args.quick:
+        args.seeds, args.steps, args.population, args.certify_episodes, args.log_every = 2, 16000, 8, 8, 1
+    args.task_list = [t.strip() for t in args.tasks.split(",") if t.strip()]
+    unknown = [t for t in args.task_list if t not in TASKS]
+    if unknown or not args.task_list:
+        ap.error(f"unknown task(s) {unknown}: choose from {', '.join(TASKS)}")
+    if args.seeds < 1 or args.workers < 1 or args.episodes < 1 or args.certify_episodes < 1:
+        ap.error("--seeds, --workers, --episodes and --certify-episodes must be at least 1")
+    if args.steps < args.population * args.episodes * HORIZON:
+        ap.error(f"--steps ({args.steps:g}) is less than one population ({args.population} x {args.episodes} x 1000)")
+    args.seed_list = list(range(args.seeds))
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+
+    def log(msg):
+        print(msg, file=sys.stderr, flush=True)
+
+    start = time.time()
+    rows, curves = [], []
+    for task in args.task_list:
+        for seed in args.seed_list:
+            row, curve = run_one(task, seed, args, log)
+            rows.append(row)
+            curves.extend(curve)
+    wall = time.time() - start
+    write_csv(out / "results.csv", rows)
+    write_csv(out / "curves.csv", curves)
+    text = table(rows, args, wall)
+    (out / "table.md").write_text(text + "\n")
+    plot(curves, out / "curves.png", args)
+    print(text)
+
+
+if __name__ == "__main__":
+    main()
