@@ -266,13 +266,14 @@ impl PyCce {
         trajectories: u64,
     ) -> PyResult<Bound<'py, PyAny>> {
         let population = py.detach(|| self.population());
-        let evaluations = match evaluations(population.len(), &objectives, &constraints, reported.as_ref(), trajectories) {
-            Ok(evaluations) => evaluations,
-            Err(e) => {
-                self.pending = Some(population);
-                return Err(e);
-            }
-        };
+        let evaluations =
+            match evaluations(population.len(), &objectives, &constraints, reported.as_ref(), trajectories) {
+                Ok(evaluations) => evaluations,
+                Err(e) => {
+                    self.pending = Some(population);
+                    return Err(e);
+                }
+            };
         let told = py.detach(|| each!(&mut self.inner, c => c.tell(&population, &evaluations)));
         let report = match told {
             Ok(report) => report,
