@@ -17,22 +17,31 @@ from typing import Callable, Optional, Sequence, Tuple
 import numpy as np
 
 
-def to_action(space, u: np.ndarray):
-    """Map policy outputs u in [-1, 1] onto `space`.
+def action_map(space) -> Callable:
+    """The map u in [-1, 1] -> an action of `space`, with the space's constants
+    worked out once (it runs at every step).
 
     Box with finite bounds: low + (u + 1) / 2 * (high - low), reshaped to the space's
-    shape (unbounded Box: u itself). Discrete(n): the index of the largest output
-    (plus the space's start).
+    shape (unbounded coordinates: u itself). Discrete(n): the index of the largest
+    output (plus the space's start).
     """
     kind = type(space).__name__
     if kind == "Discrete":
-        return int(space.start + np.argmax(u))
+        start = int(space.start)
+        return lambda u: start + int(np.argmax(u))
     if kind == "Box":
         low, high = space.low.reshape(-1), space.high.reshape(-1)
+        span, shape, dtype = high - low, space.shape, space.dtype
         finite = np.isfinite(low) & np.isfinite(high)
-        a = np.where(finite, low + (u + 1.0) / 2.0 * (high - low), u)
-        return a.reshape(space.shape).astype(space.dtype)
+        if finite.all():
+            return lambda u: (low + (u + 1.0) / 2.0 * span).reshape(shape).astype(dtype)
+        return lambda u: np.where(finite, low + (u + 1.0) / 2.0 * span, u).reshape(shape).astype(dtype)
     raise ValueError(f"action space {space} is not supported: give a policy of your own")
+
+
+def to_action(space, u: np.ndarray):
+    """Map policy outputs u in [-1, 1] onto `space` (see `action_map`)."""
+    return action_map(space)(u)
 
 
 def output_size(space) -> int:
@@ -150,16 +159,17 @@ class MlpPolicy:
 
     def bind(self, theta) -> Callable:
         layers = self.layers(theta)
-        space = self.action_space
+        to_env = (lambda u: u) if self.action_space is None else action_map(self.action_space)
         if self.normalizer is None:
             shift, scale = 0.0, 1.0
         else:
             shift, scale = self.normalizer.mean.copy(), self.normalizer.std()
 
         def act(obs):
-            o = (np.asarray(obs, dtype=np.float64).reshape(-1) - shift) / scale
-            u = self.outputs(layers, o)
-            return u if space is None else to_action(space, u)
+            h = (np.asarray(obs, dtype=np.float64).reshape(-1) - shift) / scale
+            for w, b in layers:
+                h = np.tanh(w @ h + b)
+            return to_env(h)
 
         return act
 
