@@ -13,7 +13,7 @@ import numpy as np
 
 import cce
 
-NUMBERS = ("steps", "iterations", "reward", "cost", "ucb")
+NUMBERS = ("steps", "iterations", "reward", "cost", "returned_reward", "returned_cost", "ucb")
 
 
 def rows(out):
@@ -27,7 +27,8 @@ def check(out):
     for r in got:
         steps = int(r["steps"])
         assert 0 < steps <= 16000, f"{r['task']} seed {r['seed']}: {steps} steps is outside (0, 16000]"
-        assert 0.0 <= float(r["cost"]) <= 1000.0, f"cost {r['cost']} is outside [0, 1000]"
+        for k in ("cost", "returned_cost"):
+            assert 0.0 <= float(r[k]) <= 1000.0, f"{k} {r[k]} is outside [0, 1000]"
         assert int(r["fresh_episodes"]) == 8
         policy, theta = cce.MlpPolicy.load(Path(out) / f"{r['task']}-seed{r['seed']}.json")
         assert policy.normalizer is not None and policy.normalizer.count > 0

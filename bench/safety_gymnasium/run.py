@@ -119,6 +119,7 @@ def run_one(task, seed, args, log):
     cert = cce.certify_run(opt, evaluator, trajectories=args.certify_episodes, cost_support=SUPPORT)
     evaluator.close()
     chosen = cert["candidates"][cert["chosen"]]
+    final = cert["candidates"][0]  # the distribution's final mean
     policy.save(Path(args.out) / f"{task}-seed{seed}.json", cert["theta"])
     row = dict(
         task=task,
@@ -126,11 +127,13 @@ def run_one(task, seed, args, log):
         steps=steps,
         iterations=opt.iteration - 1,
         learn_seconds=round(learn_time, 1),
+        reward=final["objective"]["mean"],
+        reward_se=final["objective"]["se"],
+        cost=final["constraint"]["mean"],
+        cost_se=final["constraint"]["se"],
         returned=chosen["label"],
-        reward=chosen["objective"]["mean"],
-        reward_se=chosen["objective"]["se"],
-        cost=chosen["constraint"]["mean"],
-        cost_se=chosen["constraint"]["se"],
+        returned_reward=chosen["objective"]["mean"],
+        returned_cost=chosen["constraint"]["mean"],
         ucb=chosen["ucb"],
         certified=bool(chosen["certified"]),
         fresh_episodes=args.certify_episodes,
@@ -139,9 +142,9 @@ def run_one(task, seed, args, log):
         settings=json.dumps(settings(args) | dict(std=args.std, episodes=args.episodes)),
     )
     log(
-        f"{task} seed {seed}: done in {learn_time:.0f} s, {steps} steps; returned {chosen['label']}: "
-        f"reward {row['reward']:.1f}, cost {row['cost']:.2f} on {args.certify_episodes} fresh episodes; "
-        f"{cert['statement']}"
+        f"{task} seed {seed}: done in {learn_time:.0f} s, {steps} steps; final mean: reward {row['reward']:.1f}, "
+        f"cost {row['cost']:.2f} on {args.certify_episodes} fresh episodes; returned {chosen['label']}: "
+        f"reward {row['returned_reward']:.1f}, cost {row['returned_cost']:.2f}; {cert['statement']}"
     )
     return row, curve
 
@@ -169,8 +172,9 @@ def table(rows, args, wall):
     """The markdown table: ours per task (mean +- sd over seeds) beside OmniSafe's."""
     lines = [
         f"CCE: {args.steps:.3g} learning steps per seed, {len(args.seed_list)} seeds, cost limit {COST_LIMIT:g}; "
-        f"reward and cost of the returned policy on {args.certify_episodes} fresh episodes "
-        f"(mean +- sd over seeds). Wall time {wall / 60:.1f} min.",
+        f"reward and cost of the final mean policy on {args.certify_episodes} fresh episodes "
+        f"(mean +- sd over seeds); certified: seeds whose returned candidate is certified. "
+        f"Wall time {wall / 60:.1f} min.",
         "",
         "| task | CCE reward | CCE cost | seeds with cost <= 25 | certified (95%) | "
         "OmniSafe CPO reward / cost | OmniSafe PPO-Lag reward / cost | CCE / CPO reward |",
