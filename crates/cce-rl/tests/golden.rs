@@ -9,7 +9,8 @@
 //! 2. one batched engine evaluation of three fixed policies (G and H of each), on the
 //!    dispatched kernel and on the portable one;
 //! 3. short CCE runs on the constrained LQR (5 iterations, diagonal and full Gaussian):
-//!    the final mean.
+//!    the final mean;
+//! 4. per-trajectory (J, Z) of the sampled LQR rollout for three gains.
 //!
 //! Kernels: the nav engine runs an AVX2+FMA kernel where the CPU has both and a
 //! portable one elsewhere (`cce_rl::engine::path`). Fused multiply-adds round
@@ -174,4 +175,42 @@ fn lqr_runs_are_unchanged() {
     println!("lqr run (full): {full:?}");
     check("lqr run (diagonal)", &diag, &LQR_DIAG);
     check("lqr run (full)", &full, &LQR_FULL);
+}
+
+// ---------------------------------------------------------------------------------
+// 4. Sampled LQR returns
+// ---------------------------------------------------------------------------------
+
+/// (J, Z) of 3 trajectories of three gains (stable, zero, near-unstable), the start
+/// states of evaluation seed 5: `Task::returns` on the sampled LQR.
+const LQR_SAMPLED: &[f64] = &[
+    0.1527347447759436,
+    17.31058957247377,
+    0.11791392075103728,
+    6.399589756750367,
+    0.6304603677609789,
+    2.148668017653365,
+    7.038833171176464e-5,
+    0.0,
+    0.02222420697602566,
+    0.0,
+    0.3041816315912594,
+    0.0,
+    4.433556484226623e-9,
+    4721.82507729612,
+    3.716745694437852e-12,
+    6267.809705959154,
+    0.004666173534198299,
+    1290.5573900182198,
+];
+
+#[test]
+fn lqr_sampled_returns_are_unchanged() {
+    let task = Task::new(&TaskConfig::lqr_sampled()).unwrap();
+    let mut got = Vec::new();
+    for k in [[-1.583, -2.756], [0.0, 0.0], [-30.0, -3.0]] {
+        let r = task.returns(&k, 5, 3).unwrap();
+        got.extend(r.j.iter().zip(&r.z).flat_map(|(j, z)| [*j, *z]));
+    }
+    check("lqr sampled returns", &got, LQR_SAMPLED);
 }
