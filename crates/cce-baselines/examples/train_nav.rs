@@ -7,7 +7,6 @@
 use cce_baselines::algorithm::AlgorithmConfig;
 use cce_baselines::cpo::CpoConfig;
 use cce_baselines::driver::{IterationReport, RunSpec};
-use cce_baselines::nav::TaskEnv;
 use cce_baselines::ppo_lagrangian::PpoLagrangianConfig;
 use cce_baselines::trpo::TrpoConfig;
 use cce_rl::{Task, TaskConfig};
@@ -28,7 +27,7 @@ fn main() -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
         other => return Err(format!("unknown algorithm {other}").into()),
     }
     .with_bound(d);
-    let env = TaskEnv::new(task)?;
+    let env = task;
     let spec = RunSpec { seed, budget_trajectories: budget, initial_params: None };
     println!("iteration,trajectories,J_sampled,H_sampled,J_mean,H_mean,kl,multiplier,case,seconds");
     let mut print = |r: &IterationReport| {

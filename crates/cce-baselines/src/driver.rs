@@ -43,7 +43,7 @@ pub enum TrainError {
         /// The iteration (0: the initial evaluation).
         iteration: u64,
         /// The environment's error.
-        source: crate::env::EnvError,
+        source: crate::EnvError,
     },
     /// Building the policy failed (bad initial parameters).
     #[error(transparent)]

@@ -5,8 +5,9 @@
 //! Gaussian MLP policy and the same x-axis as CCE: simulated trajectories.
 //!
 //! ## Map
-//! - [`env`](mod@env): the gym-like interface, [`EpisodicEnv`] -> [`Episode`] -> [`Step`];
-//!   [`nav`]: `cce-rl`'s nav tasks behind it ([`nav::TaskEnv`]); [`toy`]: a bandit and
+//! - The environment interface is `cce-rl`'s ([`cce_rl::episode`], re-exported here):
+//!   [`EpisodicEnv`] -> [`Episode`] -> [`Step`]; `cce_rl::Task` implements it for the
+//!   nav scenario and the sampled LQR; [`toy`]: a bandit and
 //!   the double integrator with known answers.
 //! - [`policy`]: [`GaussianMlp`], hand-written backpropagation, KL and the exact
 //!   Fisher-vector product.
@@ -54,10 +55,8 @@ pub mod baseline;
 pub mod cg;
 pub mod cpo;
 pub mod driver;
-pub mod env;
 pub mod lagrange;
 pub mod line_search;
-pub mod nav;
 pub mod policy;
 pub mod ppo_lagrangian;
 pub mod returns;
@@ -68,5 +67,5 @@ pub mod trpo;
 
 pub use algorithm::AlgorithmConfig;
 pub use driver::{IterationReport, Observer, RunSpec, StepInfo, TrainError, TrainResult};
-pub use env::{EnvError, Episode, EpisodicEnv, Step};
+pub use cce_rl::episode::{EnvError, Episode, EpisodicEnv, Step};
 pub use policy::{Fisher, GaussianMlp};

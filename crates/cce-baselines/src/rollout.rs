@@ -16,7 +16,7 @@
 //! Batch trajectories are rolled out in parallel (rayon) and collected in index order.
 
 use crate::baseline::LinearBaseline;
-use crate::env::{EnvError, Episode, EpisodicEnv};
+use crate::{EnvError, Episode, EpisodicEnv};
 use crate::policy::GaussianMlp;
 use crate::returns::{discounted_returns, gae};
 use cce_core::rng::{derive_seed, stream, Purpose};

@@ -9,7 +9,7 @@
 //!   B = (0.005, 0.1), x_0 ~ Normal(0, diag(1, 0.25)), observation x, per-step reward
 //!   -(x_{t+1}^T x_{t+1} + 0.01 u_t^2) and cost u_t^2.
 
-use crate::env::{EnvError, Episode, EpisodicEnv, Step};
+use crate::{EnvError, Episode, EpisodicEnv, Step};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};

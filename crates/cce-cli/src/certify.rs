@@ -7,11 +7,10 @@
 use crate::experiment::Experiment;
 use crate::gradient;
 use anyhow::Result;
-use cce_baselines::nav::TaskEnv;
 use cce_baselines::GaussianMlp;
 use cce_core::rng::{derive_seed, Purpose};
 use cce_core::{certify, CandidateReturns, Certificate};
-use cce_rl::ScenarioConfig;
+use cce_rl::{ScenarioConfig, Task};
 
 /// Stream index (`a` of `Purpose::User`) of the certification start states.
 const CERTIFY_STREAM: u64 = 0xCE27;
@@ -33,7 +32,7 @@ pub fn cce(exp: &Experiment, candidates: &[&[f64]], seed: u64) -> Result<Option<
 /// Certify a Gaussian policy's mean action on `trajectories` fresh start states of `seed`.
 pub fn gaussian(
     exp: &Experiment,
-    env: &TaskEnv,
+    env: &Task,
     policy: &GaussianMlp,
     seed: u64,
     trajectories: usize,

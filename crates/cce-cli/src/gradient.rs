@@ -16,11 +16,11 @@ use crate::curves::CurveRow;
 use crate::experiment::Experiment;
 use crate::run::{LastIteration, PolicyEstimate, Returned, SeedSummary};
 use anyhow::{bail, Context, Result};
-use cce_baselines::nav::TaskEnv;
 use cce_baselines::rollout::rollout;
 use cce_baselines::{AlgorithmConfig, GaussianMlp, IterationReport, RunSpec};
 use cce_core::rng::{derive_seed, Purpose};
 use cce_core::StopReason;
+use cce_rl::Task;
 use indicatif::ProgressBar;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -62,9 +62,9 @@ pub fn budget(exp: &Experiment, config: &AlgorithmConfig) -> Result<u64> {
 }
 
 /// The nav task as the baselines' environment, checked against the algorithm's policy.
-pub fn env(exp: &Experiment, config: &AlgorithmConfig) -> Result<TaskEnv> {
-    let env = TaskEnv::new(exp.task.clone())
-        .map_err(|e| anyhow::anyhow!("[task] the gradient baselines need a nav task: {e}"))?;
+pub fn env(exp: &Experiment, config: &AlgorithmConfig) -> Result<Task> {
+    exp.task.episode(0).map_err(|e| anyhow::anyhow!("[task] the gradient baselines need a nav task: {e}"))?;
+    let env = exp.task.clone();
     let (_, _, hidden) = batch_and_log_std(config);
     let task_sizes = match exp.task.architecture() {
         cce_rl::Architecture::Mlp { sizes } => sizes.clone(),
@@ -82,7 +82,7 @@ pub fn env(exp: &Experiment, config: &AlgorithmConfig) -> Result<TaskEnv> {
 }
 
 /// J and Z of the policy's mean action on `n` fresh start states of `seed`.
-pub fn returns(env: &TaskEnv, policy: &GaussianMlp, seed: u64, n: usize) -> Result<(Vec<f64>, Vec<f64>)> {
+pub fn returns(env: &Task, policy: &GaussianMlp, seed: u64, n: usize) -> Result<(Vec<f64>, Vec<f64>)> {
     let results: Vec<(f64, f64)> = (0..n as u64)
         .into_par_iter()
         .map(|i| {
@@ -96,7 +96,7 @@ pub fn returns(env: &TaskEnv, policy: &GaussianMlp, seed: u64, n: usize) -> Resu
 
 /// E\[J\] and H of the policy's mean action on `n` fresh start states, with standard errors.
 pub fn estimate(
-    env: &TaskEnv,
+    env: &Task,
     policy: &GaussianMlp,
     bound: f64,
     seed: u64,

@@ -283,8 +283,10 @@ fn dispatch(cli: Cli) -> Result<()> {
             let file: Option<run::PolicyFile> = files::read_json(&policy).ok();
             let (e, certificate) = if let Some(gaussian) = file.as_ref().and_then(|f| f.gaussian.clone()) {
                 // A gradient baseline's policy: its mean action.
-                let env = cce_baselines::nav::TaskEnv::new(exp.task.clone())
+                exp.task
+                    .episode(0)
                     .map_err(|e| anyhow::anyhow!("the experiment's task cannot run this policy: {e}"))?;
+                let env = exp.task.clone();
                 let policy = gaussian.build()?;
                 let e = gradient::estimate(&env, &policy, exp.task.bound(), seed, trajectories)?;
                 (e, Some(certify::gaussian(&exp, &env, &policy, seed, trajectories, confidence)?))

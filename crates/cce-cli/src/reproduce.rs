@@ -10,6 +10,7 @@ use anyhow::{Context, Result};
 use cce_baselines::trpo::TrpoConfig;
 use cce_core::rng::{derive_seed, Purpose};
 use cce_core::StopRules;
+use cce_rl::episode::Episode as _;
 use cce_rl::ScenarioConfig;
 use rayon::prelude::*;
 use std::fmt::Write as _;
@@ -260,7 +261,7 @@ pub fn plot_run(exp: &Experiment, dir: &Path) -> Result<()> {
                 let mut episode = exp.task.episode(start)?;
                 let mut path = vec![(episode.state().x, episode.state().y)];
                 while !episode.is_done() {
-                    episode.step(&policy.mean(&episode.observation()))?;
+                    episode.advance(&policy.mean(episode.observation()))?;
                     path.push((episode.state().x, episode.state().y));
                 }
                 path

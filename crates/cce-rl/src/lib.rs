@@ -14,8 +14,9 @@
 //!   layout, initialisation and JSON save/load.
 //! - [`reference`](mod@reference): the plain f64 one-trajectory rollout; [`engine`]: the batched f32
 //!   SIMD rollout (runtime AVX2+FMA dispatch).
-//! - [`task`]: [`TaskConfig`] -> [`Task`], the `Problem` (G, H over M trajectories);
-//!   [`episode`]: a step-wise API for stochastic policies.
+//! - [`task`]: [`TaskConfig`] -> [`Task`], the `Problem` (G, H over M trajectories)
+//!   and an [`EpisodicEnv`]; [`episode`]: the step-wise interface for stochastic
+//!   policies ([`EpisodicEnv`] -> [`Episode`] -> [`Step`]) and its nav and LQR episodes.
 //! - [`defaults`]: CCE hyperparameters for nav; [`bench`](mod@bench): the rollout benchmark.
 //!
 //! Data flows: `TaskConfig::nav_experiment(1)` -> `Task::new` -> `Executor::new(&task,
@@ -52,6 +53,7 @@ pub mod policy;
 pub mod reference;
 pub mod task;
 
+pub use episode::{EnvError, Episode, EpisodicEnv, Step};
 pub use functional::{Functional, LinearForm, Region, Reward};
 pub use lqr::LqrConfig;
 pub use nav::{NavConfig, State};

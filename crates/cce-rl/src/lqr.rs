@@ -88,19 +88,45 @@ impl LqrConfig {
         [self.sigma0[0].sqrt() * z0, self.sigma0[1].sqrt() * z1]
     }
 
-    /// (J, Z) of the trajectory from x_0 under u = K x.
-    pub fn rollout(&self, k: [f64; 2], x0: [f64; 2]) -> (f64, f64) {
+    /// One step of the dynamics under input `u`: x' = A x + B u, with the terms it adds
+    /// to c(tau) and Z(tau) (`docs/lqr.md`). Shared by [`Self::rollout`] and the
+    /// step-wise [`crate::episode::LqrEpisode`], so that both give the same bits.
+    pub fn step(&self, x: [f64; 2], u: f64) -> LqrStep {
         let (a, b) = (self.a, self.b);
-        let mut x = x0;
-        let (mut cost_x, mut effort) = (0.0, 0.0);
-        for _ in 0..self.horizon {
-            let u = k[0] * x[0] + k[1] * x[1];
-            effort += u * u;
-            x = [a[0][0] * x[0] + a[0][1] * x[1] + b[0] * u, a[1][0] * x[0] + a[1][1] * x[1] + b[1] * u];
-            cost_x += x[0] * x[0] + x[1] * x[1];
-        }
-        let c = cost_x + self.r * effort;
+        let next = [a[0][0] * x[0] + a[0][1] * x[1] + b[0] * u, a[1][0] * x[0] + a[1][1] * x[1] + b[1] * u];
+        LqrStep { x: next, state_cost: next[0] * next[0] + next[1] * next[1], effort: u * u }
+    }
+
+    /// (J, Z) of a trajectory from its sums: J = exp(-(sum x_t^T x_t + r sum u_t^2) / 10)
+    /// and Z = sum u_t^2. Non-finite values follow `docs/lqr.md`: a NaN J counts as 0
+    /// and a NaN Z as +inf (overflow gives J = 0 and Z = +inf as they are).
+    pub fn returns(&self, state_cost: f64, effort: f64) -> (f64, f64) {
+        let c = state_cost + self.r * effort;
         let j = (-c / 10.0).exp();
         (if j.is_nan() { 0.0 } else { j }, if effort.is_nan() { f64::INFINITY } else { effort })
     }
+
+    /// (J, Z) of the trajectory from x_0 under u = K x.
+    pub fn rollout(&self, k: [f64; 2], x0: [f64; 2]) -> (f64, f64) {
+        let mut x = x0;
+        let (mut state_cost, mut effort) = (0.0, 0.0);
+        for _ in 0..self.horizon {
+            let s = self.step(x, k[0] * x[0] + k[1] * x[1]);
+            effort += s.effort;
+            x = s.x;
+            state_cost += s.state_cost;
+        }
+        self.returns(state_cost, effort)
+    }
+}
+
+/// What one step of [`LqrConfig::step`] gives.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LqrStep {
+    /// x_{t+1} = A x_t + B u_t.
+    pub x: [f64; 2],
+    /// x_{t+1}^T x_{t+1}, the state's term of c(tau).
+    pub state_cost: f64,
+    /// u_t^2, the term of Z(tau) (r u_t^2 is the input's term of c(tau)).
+    pub effort: f64,
 }

@@ -13,7 +13,7 @@
 //! other combination of [`Functional`]s.
 
 use crate::engine::{nav_returns_batch, nav_returns_with, NavModel, Returns, Scratch};
-use crate::episode::Episode;
+use crate::episode::{EnvError, EpisodicEnv, LqrEpisode, NavEpisode, TaskEpisode};
 use crate::functional::{Functional, FunctionalError, LinearForm};
 use crate::lqr::{LqrConfig, LqrError};
 use crate::nav::{NavConfig, NavError, State};
@@ -390,13 +390,25 @@ impl Task {
         Ok(rollout(world, &self.policy, theta, start, objective, cost))
     }
 
-    /// A step-wise episode from the first start state of `seed` (nav only).
-    pub fn episode(&self, seed: u64) -> Result<Episode, TaskError> {
+    /// A step-wise nav episode from the first start state of `seed` (nav only; the
+    /// episode of any scenario: [`EpisodicEnv::reset`]).
+    pub fn episode(&self, seed: u64) -> Result<NavEpisode, TaskError> {
         let Kind::Nav { world, objective, cost, .. } = &self.kind else {
             return Err(TaskError::Unsupported("episode (nav only)"));
         };
         let start = self.start_states(seed, 1)?[0];
-        Ok(Episode::new(world, start, objective, cost))
+        Ok(NavEpisode::new(world, start, objective, cost))
+    }
+
+    /// A step-wise LQR episode from the first start state of `seed`, the start of
+    /// `returns(theta, seed, 1)` (lqr only; in the exact mode too, whose episodes
+    /// simulate the same system).
+    pub fn lqr_episode(&self, seed: u64) -> Result<LqrEpisode, TaskError> {
+        let Kind::Lqr { system, .. } = &self.kind else {
+            return Err(TaskError::Unsupported("lqr_episode (lqr only)"));
+        };
+        let x0 = system.start_state(&mut stream(seed, Purpose::User, START_STREAM, 0));
+        Ok(LqrEpisode::new(system, x0))
     }
 
     /// The estimate (G, H, E\[J\]) from per-trajectory returns.
@@ -502,6 +514,27 @@ fn fill_start_states(world: &NavConfig, seed: u64, count: usize, starts: &mut Ve
 fn extend_start_states(world: &NavConfig, seed: u64, count: usize, starts: &mut Vec<State>) {
     let mut rng = stream(seed, Purpose::User, START_STREAM, 0);
     starts.extend((0..count).map(|_| world.start_state(&mut rng)));
+}
+
+/// The task step by step: nav ([`NavEpisode`]) or lqr ([`LqrEpisode`]), episode `seed`
+/// starting from the first start state of the evaluation seed `seed`.
+impl EpisodicEnv for Task {
+    type Episode<'a> = TaskEpisode;
+    fn obs_dim(&self) -> usize {
+        self.observation_dim()
+    }
+    fn act_dim(&self) -> usize {
+        self.action_dim()
+    }
+    fn horizon(&self) -> usize {
+        Task::horizon(self)
+    }
+    fn reset(&self, seed: u64) -> Result<TaskEpisode, EnvError> {
+        Ok(match &self.kind {
+            Kind::Nav { .. } => TaskEpisode::Nav(self.episode(seed)?),
+            Kind::Lqr { .. } => TaskEpisode::Lqr(self.lqr_episode(seed)?),
+        })
+    }
 }
 
 impl Problem for Task {

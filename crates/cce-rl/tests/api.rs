@@ -1,6 +1,7 @@
 //! Policies, configs and the episode API.
 
 use cce_core::Problem;
+use cce_rl::episode::{Episode, EpisodicEnv, TaskEpisode};
 use cce_rl::policy::{Architecture, SavedPolicy};
 use cce_rl::{Functional, Task, TaskConfig, TaskError};
 
@@ -89,7 +90,7 @@ fn episode_reproduces_the_reference_trajectory() {
         let mut episode = task.episode(9).unwrap();
         let (mut j, mut z) = (0.0, 0.0);
         for t in 0..episode.horizon() {
-            let o = episode.observation();
+            let o = episode.observation().to_vec();
             assert_eq!(o, reference.observations[t].to_vec());
             let y = task.architecture().forward(&theta, &o);
             let step = episode.step(&[y[0].tanh(), y[1].tanh()]).unwrap();
@@ -108,4 +109,37 @@ fn episode_reproduces_the_reference_trajectory() {
     b.step(&[1.0, -1.0]).unwrap();
     assert_eq!(a.state(), b.state());
     assert!(a.step(&[1.0]).is_err());
+}
+
+/// The task's LQR episodes, stepped with u = K x, reproduce `Task::returns` to the bit
+/// (the same start states and the same shared step), and the task as an
+/// `EpisodicEnv` hands out nav or LQR episodes by scenario.
+#[test]
+fn lqr_episode_reproduces_the_rollout() {
+    let task = Task::new(&TaskConfig::lqr_sampled()).unwrap();
+    assert_eq!((task.obs_dim(), task.act_dim(), EpisodicEnv::horizon(&task)), (2, 1, 30));
+    for k in [[-1.583, -2.756], [0.0, 0.0], [-30.0, -3.0]] {
+        let r = task.returns(&k, 5, 1).unwrap();
+        let mut episode = task.reset(5).unwrap();
+        assert!(matches!(episode, TaskEpisode::Lqr(_)));
+        let (mut j, mut z, mut steps) = (0.0, 0.0, 0);
+        loop {
+            let x = episode.observation();
+            let step = episode.step(&[k[0] * x[0] + k[1] * x[1]]).unwrap();
+            (j, z, steps) = (j + step.reward, z + step.cost, steps + 1);
+            if step.done {
+                break;
+            }
+        }
+        assert_eq!((j, z, steps), (r.j[0], r.z[0], 30), "K = {k:?}");
+        assert!(episode.step(&[0.0]).is_err());
+    }
+    // The exact mode's episodes simulate the same system from the same start.
+    let exact = Task::new(&TaskConfig::lqr_exact()).unwrap();
+    assert_eq!(exact.lqr_episode(5).unwrap().state(), task.lqr_episode(5).unwrap().state());
+    // Each scenario's own episode only.
+    let nav = Task::new(&TaskConfig::nav_experiment(1).unwrap()).unwrap();
+    assert!(matches!(nav.reset(2).unwrap(), TaskEpisode::Nav(_)));
+    assert_eq!((nav.obs_dim(), nav.act_dim()), (4, 2));
+    assert!(nav.lqr_episode(2).is_err() && task.episode(2).is_err());
 }
