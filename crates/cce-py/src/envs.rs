@@ -1,16 +1,15 @@
 //! The built-in scenarios of cce-rl for Python: [`PyTask`] (`cce._core.Task`) wraps a
 //! checked [`Task`] for the batched evaluation of a population, and hands out
 //! step-wise episodes behind the Gymnasium environments of `cce.envs`:
-//! [`PyNavEpisode`] converts cce-rl's [`Episode`]; [`PyLqrEpisode`] steps the LQR,
-//! for which cce-rl has no step-wise API (see its doc).
+//! [`PyNavEpisode`] and [`PyLqrEpisode`] convert cce-rl's [`NavEpisode`] and
+//! [`LqrEpisode`], whose start states the task draws.
 
 use crate::certify::{certificate_to_py, support_to_py};
 use crate::{value_error, Floats};
-use cce_core::rng::{derive_seed, stream, Purpose};
+use cce_core::rng::{derive_seed, Purpose};
 use cce_core::{CertifyConfig, Population, Problem};
-use cce_rl::episode::Episode;
-use cce_rl::task::START_STREAM;
-use cce_rl::{Architecture, LqrConfig, ScenarioConfig, Task, TaskConfig};
+use cce_rl::episode::{Episode, LqrEpisode, NavEpisode};
+use cce_rl::{Architecture, Task, TaskConfig};
 use numpy::{IntoPyArray, PyArray1};
 use pyo3::prelude::*;
 
@@ -161,11 +160,7 @@ impl PyTask {
     /// An lqr episode from the first start state of the evaluation seed `seed` (the
     /// start of `returns(theta, seed, 1)`).
     fn lqr_episode(&self, seed: u64) -> PyResult<PyLqrEpisode> {
-        let ScenarioConfig::Lqr { system, .. } = &self.task.config().scenario else {
-            return Err(value_error("lqr_episode: this is not an lqr task"));
-        };
-        let x = system.start_state(&mut stream(seed, Purpose::User, START_STREAM, 0));
-        Ok(PyLqrEpisode { system: system.clone(), x, t: 0, cost: 0.0, effort: 0.0 })
+        Ok(PyLqrEpisode { episode: self.task.lqr_episode(seed).map_err(value_error)? })
     }
 }
 
@@ -173,7 +168,7 @@ impl PyTask {
 /// done)`; rewards and costs sum to the episode's J and Z.
 #[pyclass(module = "cce._core", name = "NavEpisode")]
 pub struct PyNavEpisode {
-    episode: Episode,
+    episode: NavEpisode,
 }
 
 impl PyTask {
@@ -191,51 +186,38 @@ impl PyTask {
 #[pymethods]
 impl PyNavEpisode {
     fn observation<'py>(&self, py: Python<'py>) -> Array<'py> {
-        self.episode.observation().into_pyarray(py)
+        self.episode.observation().to_vec().into_pyarray(py)
     }
 
     fn step<'py>(&mut self, py: Python<'py>, action: Vec<f64>) -> PyResult<(Array<'py>, f64, f64, bool)> {
-        let s = self.episode.step(&action).map_err(value_error)?;
+        let s = self.episode.advance(&action).map_err(value_error)?;
         Ok((s.observation.into_pyarray(py), s.reward, s.cost, s.done))
     }
 }
 
 /// One lqr episode (docs/lqr.md): x' = A x + B u. `step(u)` returns (x', reward, cost, done)
 /// with reward = -(x'^T x' + r u^2) (so the rewards sum to -c(tau)) and cost = u^2 (so
-/// the costs sum to Z); `j()` is J = exp(-c / 10).
+/// the costs sum to Z); `j()` is J = exp(-c / 10), computed as cce-rl's rollout does
+/// (a NaN J counts as 0; a non-finite u is not refused).
 #[pyclass(module = "cce._core", name = "LqrEpisode")]
 pub struct PyLqrEpisode {
-    system: LqrConfig,
-    x: [f64; 2],
-    t: usize,
-    cost: f64,
-    effort: f64,
+    episode: LqrEpisode,
 }
 
 #[pymethods]
 impl PyLqrEpisode {
     fn observation<'py>(&self, py: Python<'py>) -> Array<'py> {
-        self.x.to_vec().into_pyarray(py)
+        self.episode.observation().to_vec().into_pyarray(py)
     }
 
     fn step<'py>(&mut self, py: Python<'py>, u: f64) -> PyResult<(Array<'py>, f64, f64, bool)> {
-        if self.t >= self.system.horizon {
-            return Err(value_error("step after the episode ended"));
-        }
-        if !u.is_finite() {
-            return Err(value_error(format!("action u = {u} is not finite")));
-        }
-        let (a, b, x) = (self.system.a, self.system.b, self.x);
-        self.x = [a[0][0] * x[0] + a[0][1] * x[1] + b[0] * u, a[1][0] * x[0] + a[1][1] * x[1] + b[1] * u];
-        self.t += 1;
-        let step_cost = self.x[0] * self.x[0] + self.x[1] * self.x[1] + self.system.r * u * u;
-        self.cost += step_cost;
-        self.effort += u * u;
-        Ok((self.observation(py), -step_cost, u * u, self.t >= self.system.horizon))
+        let s = self.episode.advance(u).map_err(value_error)?;
+        let reward = -(s.state_cost + self.episode.system().r * u * u);
+        Ok((s.x.to_vec().into_pyarray(py), reward, s.effort, self.episode.is_done()))
     }
 
     /// J = exp(-c(tau) / 10) of the steps so far.
     fn j(&self) -> f64 {
-        (-self.cost / 10.0).exp()
+        self.episode.returns().0
     }
 }
