@@ -60,6 +60,10 @@ pub struct CpoConfig {
     pub hidden: Vec<usize>,
     /// Initial log standard deviation of every action. Default 0.
     pub init_log_std: f64,
+    /// Whether the mean's output layer has a bias; false holds it at 0 (with
+    /// `hidden = []`: the linear policy mean = K s of the LQR). Default true.
+    #[serde(skip_serializing_if = "crate::driver::is_true")]
+    pub output_bias: bool,
     /// Trajectories per batch (the x-axis step). Default 50.
     pub batch_trajectories: usize,
     /// Fresh start states of each iteration's evaluation. Default 10.
@@ -93,6 +97,7 @@ impl Default for CpoConfig {
         Self {
             hidden: vec![30, 30],
             init_log_std: 0.0,
+            output_bias: true,
             batch_trajectories: 50,
             eval_episodes: 10,
             bound: 0.0,
@@ -132,7 +137,14 @@ impl CpoConfig {
         let br = c.backtrack_ratio;
         require(br > 0.0 && br < 1.0, "backtrack_ratio", br, "lie in (0, 1)")?;
         require(c.max_backtracks > 0, "max_backtracks", c.max_backtracks, "be positive")?;
-        let lp = LoopParams::check(env, &c.hidden, c.init_log_std, c.batch_trajectories, c.eval_episodes)?;
+        let lp = LoopParams::check(
+            env,
+            &c.hidden,
+            c.init_log_std,
+            c.output_bias,
+            c.batch_trajectories,
+            c.eval_episodes,
+        )?;
         Ok(CpoParams { config: c.clone(), lp })
     }
 }

@@ -64,6 +64,11 @@ pub(crate) fn require(
     }
 }
 
+/// Whether `b` is true (serde's `skip_serializing_if` for fields whose default is true).
+pub(crate) fn is_true(b: &bool) -> bool {
+    *b
+}
+
 /// What a run is asked to do, beyond the algorithm's hyperparameters.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RunSpec {
@@ -145,6 +150,7 @@ impl TrainResult {
 pub(crate) struct LoopParams {
     pub sizes: Vec<usize>,
     pub init_log_std: f64,
+    pub output_bias: bool,
     pub batch_trajectories: usize,
     pub eval_episodes: usize,
 }
@@ -154,6 +160,7 @@ impl LoopParams {
         env: &E,
         hidden: &[usize],
         init_log_std: f64,
+        output_bias: bool,
         batch_trajectories: usize,
         eval_episodes: usize,
     ) -> Result<Self, TrainError> {
@@ -164,18 +171,20 @@ impl LoopParams {
         let mut sizes = vec![env.obs_dim()];
         sizes.extend_from_slice(hidden);
         sizes.push(env.act_dim());
-        Ok(Self { sizes, init_log_std, batch_trajectories, eval_episodes })
+        Ok(Self { sizes, init_log_std, output_bias, batch_trajectories, eval_episodes })
     }
 
-    /// The initial policy: `spec.initial_params`, or a fresh one from its own stream.
+    /// The initial policy: `spec.initial_params`, or a fresh one from its own stream;
+    /// without `output_bias`, its output bias is held at 0.
     pub(crate) fn initial_policy(&self, spec: &RunSpec) -> Result<GaussianMlp, TrainError> {
-        Ok(match &spec.initial_params {
+        let policy = match &spec.initial_params {
             Some(p) => GaussianMlp::new(self.sizes.clone(), p.clone())?,
             None => {
                 let mut rng = stream(spec.seed, Purpose::User, u64::MAX, 0);
                 GaussianMlp::init(self.sizes.clone(), self.init_log_std, &mut rng)?
             }
-        })
+        };
+        Ok(if self.output_bias { policy } else { policy.without_output_bias() })
     }
 }
 

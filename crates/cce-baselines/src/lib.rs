@@ -66,6 +66,6 @@ pub mod toy;
 pub mod trpo;
 
 pub use algorithm::AlgorithmConfig;
-pub use driver::{IterationReport, Observer, RunSpec, StepInfo, TrainError, TrainResult};
 pub use cce_rl::episode::{EnvError, Episode, EpisodicEnv, Step};
+pub use driver::{IterationReport, Observer, RunSpec, StepInfo, TrainError, TrainResult};
 pub use policy::{Fisher, GaussianMlp};

@@ -4,6 +4,9 @@
 //! tanh MLP with a linear output layer (4 -> 30 -> 30 -> 2 in the paper) and log_std
 //! is a state-independent vector. The flat parameter vector theta holds, for each
 //! layer, W row-major (out x in) then b, and finally log_std.
+//! [`GaussianMlp::without_output_bias`] holds the output layer's b at 0 (it stays in
+//! theta, and every gradient and Fisher product is 0 there, so that no update moves
+//! it): with no hidden layer that is the linear Gaussian policy mean = K s.
 //!
 //! - log-likelihood: log pi(a|s) = sum_j [-((a_j - mu_j) / sigma_j)^2 / 2 -
 //!   log sigma_j - log(2 pi) / 2], with d/dmu_j = (a_j - mu_j) / sigma_j^2 and
@@ -75,6 +78,8 @@ pub struct GaussianMlp {
     wt: Vec<f64>,
     /// Every layer's weights (out x in, padded), for the backward kernels.
     wp: Vec<f64>,
+    /// Whether the output layer's bias is free (true) or held at 0.
+    output_bias: bool,
 }
 
 /// The number of parameters for layer sizes `sizes` (input, hidden..., output): the
@@ -104,7 +109,33 @@ impl GaussianMlp {
         check_finite(&params)?;
         let wt = transpose_weights(&sizes, &params);
         let wp = pad_weights(&sizes, &params);
-        Ok(Self { sizes, params, wt, wp })
+        Ok(Self { sizes, params, wt, wp, output_bias: true })
+    }
+
+    /// The same policy with the output layer's bias held at 0 (module docs): the
+    /// bias is set to 0 now and every gradient and Fisher product is 0 there.
+    pub fn without_output_bias(mut self) -> Self {
+        self.output_bias = false;
+        let mut params = std::mem::take(&mut self.params);
+        self.hold_output_bias(&mut params);
+        self.wt = transpose_weights(&self.sizes, &params);
+        self.wp = pad_weights(&self.sizes, &params);
+        self.params = params;
+        self
+    }
+
+    /// Whether the output layer's bias is free (not held at 0).
+    pub fn has_output_bias(&self) -> bool {
+        self.output_bias
+    }
+
+    /// Zeroes the output bias entries of `v` (a vector in parameter space) if the
+    /// bias is held at 0.
+    pub(crate) fn hold_output_bias(&self, v: &mut [f64]) {
+        if !self.output_bias {
+            let (len, ad) = (v.len(), self.act_dim());
+            v[len - 2 * ad..len - ad].iter_mut().for_each(|b| *b = 0.0);
+        }
     }
 
     /// A freshly initialised policy: Glorot-uniform weights (U[-l, l],
@@ -161,7 +192,8 @@ impl GaussianMlp {
 
     /// The same architecture with other parameters.
     pub fn with_params(&self, params: Vec<f64>) -> Result<Self, PolicyError> {
-        Self::new(self.sizes.clone(), params)
+        let p = Self::new(self.sizes.clone(), params)?;
+        Ok(if self.output_bias { p } else { p.without_output_bias() })
     }
 
     /// The state-independent log standard deviations.
@@ -193,6 +225,7 @@ impl GaussianMlp {
     pub fn add_grad_log_prob(&self, obs: &[f64], act: &[f64], weight: f64, grad: &mut [f64]) {
         let acts = self.activations(obs);
         grad_kernel(self, std::slice::from_ref(&acts), &[0], act, &[weight], grad);
+        self.hold_output_bias(grad);
     }
 
     /// KL(self(.|obs) || other(.|obs)).
@@ -571,6 +604,24 @@ mod tests {
         let q = perturbed(&p, &v, 0.1);
         let kl = (0..rows).map(|i| p.kl(&q, &obs[i * 3..i * 3 + 3])).sum::<f64>() / rows as f64;
         assert!((p.mean_kl(&q, &obs) - kl).abs() < 1e-12);
+    }
+
+    /// Without the output bias, the linear policy's bias stays 0: zero in the
+    /// gradient, in F v (input and output), and through `with_params`.
+    #[test]
+    fn held_output_bias_is_never_moved() {
+        let p = GaussianMlp::new(vec![2, 1], vec![2.0, -1.0, 0.5, 0.0]).unwrap().without_output_bias();
+        assert_eq!(p.params(), &[2.0, -1.0, 0.0, 0.0]);
+        assert_eq!(p.mean(&[1.0, 3.0]), vec![-1.0]); // K x, no bias
+        let (obs, act) = ([1.0, 3.0, -0.5, 0.2], [0.3, -0.7]);
+        let g = p.weighted_grad_log_prob(&obs, &act, &[1.0, 1.0]);
+        let free = GaussianMlp::new(vec![2, 1], vec![2.0, -1.0, 0.0, 0.0]).unwrap();
+        let g_free = free.weighted_grad_log_prob(&obs, &act, &[1.0, 1.0]);
+        assert_eq!((g[2], g_free[2] != 0.0), (0.0, true));
+        assert_eq!([g[0], g[1], g[3]], [g_free[0], g_free[1], g_free[3]]);
+        let fv = p.fvp(&obs, &[0.0, 0.0, 1.0, 0.0]);
+        assert_eq!(fv, vec![0.0; 4]);
+        assert_eq!(p.with_params(vec![1.0, 1.0, 9.0, 0.0]).unwrap().params()[2], 0.0);
     }
 
     #[test]

@@ -37,6 +37,10 @@ pub struct PpoLagrangianConfig {
     pub hidden: Vec<usize>,
     /// Initial log standard deviation of every action. Default 0.
     pub init_log_std: f64,
+    /// Whether the mean's output layer has a bias; false holds it at 0 (with
+    /// `hidden = []`: the linear policy mean = K s of the LQR). Default true.
+    #[serde(skip_serializing_if = "crate::driver::is_true")]
+    pub output_bias: bool,
     /// Trajectories per batch (the x-axis step). Default 50.
     pub batch_trajectories: usize,
     /// Fresh start states of each iteration's evaluation. Default 10.
@@ -72,6 +76,7 @@ impl Default for PpoLagrangianConfig {
         Self {
             hidden: vec![30, 30],
             init_log_std: 0.0,
+            output_bias: true,
             batch_trajectories: 50,
             eval_episodes: 10,
             bound: 0.0,
@@ -115,7 +120,14 @@ impl PpoLagrangianConfig {
         require(c.target_kl > 0.0, "target_kl", c.target_kl, "be positive")?;
         require(c.lambda_init >= 0.0 && c.lambda_init.is_finite(), "lambda_init", c.lambda_init, "be >= 0")?;
         require(c.lambda_lr >= 0.0 && c.lambda_lr.is_finite(), "lambda_lr", c.lambda_lr, "be >= 0")?;
-        let lp = LoopParams::check(env, &c.hidden, c.init_log_std, c.batch_trajectories, c.eval_episodes)?;
+        let lp = LoopParams::check(
+            env,
+            &c.hidden,
+            c.init_log_std,
+            c.output_bias,
+            c.batch_trajectories,
+            c.eval_episodes,
+        )?;
         Ok(PpoLagrangianParams { config: c.clone(), lp })
     }
 }

@@ -16,9 +16,9 @@
 //! Batch trajectories are rolled out in parallel (rayon) and collected in index order.
 
 use crate::baseline::LinearBaseline;
-use crate::{EnvError, Episode, EpisodicEnv};
 use crate::policy::GaussianMlp;
 use crate::returns::{discounted_returns, gae};
+use crate::{EnvError, Episode, EpisodicEnv};
 use cce_core::rng::{derive_seed, stream, Purpose};
 use rayon::prelude::*;
 use serde::Serialize;

@@ -68,7 +68,9 @@ fn replayed_actions_reproduce_the_task_reference_rollout() {
             .unwrap();
             assert_eq!(traj.rewards, reference.rewards);
             assert_eq!(traj.costs, reference.costs);
-            assert!((traj.objective() - reference.j).abs() < 1e-9 && (traj.cost() - reference.z).abs() < 1e-9);
+            assert!(
+                (traj.objective() - reference.j).abs() < 1e-9 && (traj.cost() - reference.z).abs() < 1e-9
+            );
         }
     }
 }

@@ -214,6 +214,7 @@ impl Forward {
     /// [`GaussianMlp::add_grad_log_prob`] on those rows' observations, in that order).
     pub fn add_grad_log_probs(&self, rows: &[usize], actions: &[f64], weights: &[f64], grad: &mut [f64]) {
         grad_kernel(&self.policy, &self.chunks, rows, actions, weights, grad);
+        self.policy.hold_output_bias(grad);
     }
 
     /// sum_i weights_i * d log pi(a_i | s_i) / d theta over the rows and the matching
@@ -232,7 +233,9 @@ impl Forward {
                 g
             })
             .collect();
-        sum_in_order(partial, len)
+        let mut g = sum_in_order(partial, len);
+        p.hold_output_bias(&mut g);
+        g
     }
 
     /// The mean over the rows of KL(self.policy || other.policy); `other` must be a
@@ -276,6 +279,9 @@ impl Fisher<'_> {
         let ad = p.act_dim();
         let n = fwd.rows.max(1) as f64;
         let ls_off = len - ad;
+        let mut held = v.to_vec();
+        p.hold_output_bias(&mut held);
+        let v = &held[..];
         let vt = transpose_weights(&p.sizes, v);
         let divisors: Vec<f64> = (0..ad).map(|j| n * (2.0 * p.params[ls_off + j]).exp()).collect();
         let partial: Vec<Vec<f64>> = fwd
@@ -291,6 +297,7 @@ impl Fisher<'_> {
         for j in ls_off..len {
             out[j] += 2.0 * v[j];
         }
+        p.hold_output_bias(&mut out);
         out
     }
 }
