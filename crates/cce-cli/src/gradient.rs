@@ -95,13 +95,7 @@ pub fn returns(env: &Task, policy: &GaussianMlp, seed: u64, n: usize) -> Result<
 }
 
 /// E\[J\] and H of the policy's mean action on `n` fresh start states, with standard errors.
-pub fn estimate(
-    env: &Task,
-    policy: &GaussianMlp,
-    bound: f64,
-    seed: u64,
-    n: usize,
-) -> Result<PolicyEstimate> {
+pub fn estimate(env: &Task, policy: &GaussianMlp, bound: f64, seed: u64, n: usize) -> Result<PolicyEstimate> {
     let (j, z) = returns(env, policy, seed, n)?;
     Ok(PolicyEstimate::from_returns(&j, &z, bound))
 }
