@@ -6,6 +6,7 @@
 //! The built-in experiments are such files, embedded in the binary (`cce list`,
 //! `cce show NAME`).
 
+use crate::memory::{self, Limit};
 use anyhow::{bail, Context, Result};
 use cce_baselines::cpo::CpoConfig;
 use cce_baselines::ppo_lagrangian::PpoLagrangianConfig;
@@ -251,8 +252,14 @@ impl ExperimentConfig {
         Ok((config, base))
     }
 
-    /// Validate into an [`Experiment`].
+    /// Validate into an [`Experiment`], refusing one that needs more memory than this
+    /// machine has free ([`crate::memory`]).
     pub fn check(self, base: PathBuf) -> Result<Experiment> {
+        self.check_within(base, Limit::here())
+    }
+
+    /// [`Self::check`] against the memory limit `limit`.
+    pub fn check_within(self, base: PathBuf, limit: Limit) -> Result<Experiment> {
         if self.name.is_empty() || self.name.contains(['/', '\\']) {
             bail!("name ({:?}) must be non-empty and contain no path separator", self.name);
         }
@@ -297,6 +304,7 @@ impl ExperimentConfig {
         }
         .map(|b| b.with_bound(task.learning_bound()));
         let exp = Experiment { config: self, task, params, base, baseline };
+        memory::check(&memory::estimate(&exp, rayon::current_num_threads()), limit)?;
         if let Some(b) = &exp.baseline {
             let section = b.name();
             let env = crate::gradient::env(&exp, b)?;

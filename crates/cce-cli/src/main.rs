@@ -11,6 +11,7 @@ mod curves;
 mod experiment;
 mod files;
 mod gradient;
+mod memory;
 mod plot;
 mod reproduce;
 mod run;

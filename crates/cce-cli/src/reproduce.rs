@@ -55,7 +55,6 @@ const ALGORITHMS: &[Algorithm] = &[Algorithm::Cce, Algorithm::Cpo, Algorithm::Tr
 /// Run the study into `out`: one folder per experiment (and algorithm), `figure1.png`,
 /// with `figures` also `figure2.png`, and `report.md`.
 pub fn reproduce(study: &Study, out: &Path, force: bool, options: &RunOptions) -> Result<()> {
-    crate::prepare_dir(out, force)?;
     let started = Instant::now();
     let algorithms = if study.figures { ALGORITHMS } else { &ALGORITHMS[..1] };
     // The runs: (experiment, config, folder); and which of them Figure 2 shows.
@@ -93,6 +92,11 @@ pub fn reproduce(study: &Study, out: &Path, force: bool, options: &RunOptions) -
             }
         }
     }
+    // Every run is checked (memory included) before the output folder is made.
+    for (name, config, _) in &jobs {
+        config.clone().check(PathBuf::from(".")).with_context(|| format!("in {name}"))?;
+    }
+    crate::prepare_dir(out, force)?;
     // With the baselines, the runs go two at a time (the gradient methods use the cores
     // poorly on their own); every run's numbers are the same either way.
     let run = |(name, config, folder): &(&str, ExperimentConfig, String), options: &RunOptions| {

@@ -10,8 +10,9 @@
 //! most certified seeds first, then the largest mean E\[J\]) and `sweep.png` (each
 //! seed's E\[J\] per cell, filled when certified).
 
-use crate::experiment::ExperimentConfig;
+use crate::experiment::{Experiment, ExperimentConfig};
 use crate::files::{read_json, write_atomic};
+use crate::memory;
 use crate::run::{run_in, RunOptions, Summary};
 use anyhow::{bail, Context, Result};
 use rayon::prelude::*;
@@ -182,6 +183,7 @@ pub fn sweep(s: &Sweep, out: &Path, quiet: bool) -> Result<Vec<Cell>> {
         let values: Vec<String> = s.axes.iter().zip(cell).map(|(a, &i)| shown(&a.values[i])).collect();
         planned.push((name, values, exp));
     }
+    check_memory(&planned)?;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let done = AtomicUsize::new(0);
     let total = planned.len();
@@ -218,6 +220,23 @@ pub fn sweep(s: &Sweep, out: &Path, quiet: bool) -> Result<Vec<Cell>> {
     write_tables(s, out, &results)?;
     crate::plot::sweep_chart(&results, &s.config.name, &out.join("sweep.png"))?;
     Ok(results)
+}
+
+/// The cells run side by side, one per thread at most: the largest that may run at
+/// once must fit in memory together (each fits alone: `ExperimentConfig::check`).
+fn check_memory(planned: &[(String, Vec<String>, Experiment)]) -> Result<()> {
+    let threads = rayon::current_num_threads();
+    let mut parts: Vec<memory::Part> = planned
+        .iter()
+        .map(|(name, _, exp)| memory::Part {
+            what: format!("cell {name}"),
+            keys: vec![format!("running {} cells at once (--threads)", threads.min(planned.len()))],
+            bytes: memory::estimate(exp, threads).total(),
+        })
+        .collect();
+    parts.sort_by(|a, b| b.bytes.total_cmp(&a.bytes));
+    parts.truncate(threads);
+    memory::check(&memory::Estimate { dim: 0.0, parts }, memory::Limit::here())
 }
 
 fn summarise(name: &str, values: Vec<String>, summary: &Summary) -> Cell {

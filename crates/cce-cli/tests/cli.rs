@@ -173,6 +173,54 @@ fn bad_experiment_files_fail_clearly() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("no such file"));
 }
 
+/// Experiments that would need more memory than any machine here has are refused
+/// before anything is allocated or written, by a message naming the key, not by an
+/// allocation failure with a backtrace.
+#[test]
+fn experiments_too_large_for_memory_are_refused() {
+    let dir = scratch("memory");
+    let good = std::fs::read_to_string(tiny("nav-exp1", &dir, 20, 3)).unwrap();
+    let cases = [
+        // D = 4 x 10^5 + 10^10 + ... parameters: 20 samples alone are 1.6 TB.
+        (
+            "hidden",
+            good.replace("hidden = [30, 30]", "hidden = [100000, 100000]"),
+            "task.scenario.nav.hidden = [100000, 100000]",
+        ),
+        // 10^9 trajectories of 64 bytes in flight per policy: 64 GB and more.
+        (
+            "trajectories",
+            good.replace("trajectories = 1\n", "trajectories = 1000000000\n"),
+            "task.trajectories = 1000000000",
+        ),
+        // A full covariance with hidden [300, 300] (D = 92,402): D^2 f64s are 68 GB.
+        (
+            "full",
+            good.replace("hidden = [30, 30]", "hidden = [300, 300]")
+                .replace("covariance = \"diag\"", "covariance = \"full\""),
+            "init.covariance = \"full\"",
+        ),
+    ];
+    for (name, text, needle) in cases {
+        assert_ne!(text, good, "{name}: the replacement did not apply");
+        let file = dir.join(format!("{name}.toml"));
+        std::fs::write(&file, text).unwrap();
+        for command in ["run", "sweep"] {
+            let out_dir = dir.join(format!("out-{name}-{command}"));
+            let out = cce()
+                .args([command, file.to_str().unwrap(), "--out", out_dir.to_str().unwrap(), "--threads", "2"])
+                .output()
+                .unwrap();
+            let stderr = String::from_utf8_lossy(&out.stderr);
+            assert!(!out.status.success(), "{name} {command} succeeded");
+            assert!(stderr.contains(needle) && stderr.contains(" about "), "{name} {command}: {stderr}");
+            assert!(stderr.contains("more than the"), "{name} {command}: {stderr}");
+            assert!(!stderr.contains("panicked") && !stderr.contains("memory allocation"), "{stderr}");
+            assert!(!out_dir.exists(), "{name} {command}: a folder was left behind");
+        }
+    }
+}
+
 #[test]
 fn an_existing_run_folder_is_not_overwritten_and_unseeded_runs_record_their_seed() {
     let dir = scratch("existing");
