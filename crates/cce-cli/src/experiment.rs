@@ -319,9 +319,21 @@ impl ExperimentConfig {
         Ok(exp)
     }
 
-    /// The config as TOML.
+    /// The config as TOML, every key written out, the functionals inline
+    /// ([`crate::toml_text`]).
     pub fn to_toml(&self) -> Result<String> {
-        Ok(toml::to_string(self)?)
+        let table = toml::Table::try_from(self).context("the experiment as TOML")?;
+        Ok(crate::toml_text::to_text(&table))
+    }
+
+    /// What `cce show NAME` prints: the built-in file's opening comments, then the
+    /// experiment as [`Self::to_toml`] writes it.
+    pub fn show(name: &str) -> Option<Result<String>> {
+        let (_, _, text) = BUILTIN.iter().find(|(n, _, _)| *n == name)?;
+        let comments: String =
+            text.lines().take_while(|l| l.starts_with('#')).map(|l| format!("{l}\n")).collect();
+        let shown = Self::builtin(name)?.and_then(|c| c.to_toml()).map(|t| format!("{comments}\n{t}"));
+        Some(shown)
     }
 }
 
@@ -367,6 +379,19 @@ mod tests {
             );
             c.check(PathBuf::from(".")).unwrap();
         }
+    }
+
+    /// `cce show` prints every built-in experiment in the compact form, which parses
+    /// back to the same experiment, and the embedded files are that text.
+    #[test]
+    fn show_parses_back_to_the_same_experiment_and_is_the_file() {
+        for (name, _, text) in BUILTIN {
+            let shown = ExperimentConfig::show(name).unwrap().unwrap();
+            assert_eq!(parse(&shown).unwrap(), ExperimentConfig::builtin(name).unwrap().unwrap(), "{name}");
+            assert_eq!(&shown, text, "{name}: experiments/{name}.toml is not in the form `cce show` prints");
+            assert!(!shown.contains(".objective") && !shown.contains(".cost"), "{name}: nested functionals");
+        }
+        assert!(ExperimentConfig::show("nope").is_none());
     }
 
     #[test]

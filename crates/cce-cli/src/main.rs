@@ -16,6 +16,7 @@ mod plot;
 mod reproduce;
 mod run;
 mod sweep;
+mod toml_text;
 
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
@@ -243,10 +244,10 @@ fn dispatch(cli: Cli) -> Result<()> {
             Ok(())
         }
         Command::Show { name } => {
-            let Some((_, _, text)) = BUILTIN.iter().find(|(n, _, _)| *n == name) else {
+            let Some(text) = ExperimentConfig::show(&name) else {
                 bail!("no built-in experiment {name:?} (see `cce list`)");
             };
-            print!("{text}");
+            print!("{}", text?);
             Ok(())
         }
         Command::Run { experiment, seeds, seed, out, force, common } => {

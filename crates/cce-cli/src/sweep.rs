@@ -195,8 +195,13 @@ pub fn sweep(s: &Sweep, out: &Path, quiet: bool) -> Result<Vec<Cell>> {
             let toml = exp.config.to_toml()?;
             let summary_path = dir.join("summary.json");
             let config_path = dir.join("config.toml");
-            if config_path.exists() && std::fs::read_to_string(&config_path)? != toml {
-                bail!("{}: run with other settings; choose another --out", dir.display());
+            if config_path.exists() {
+                // The same experiment, whatever the layout of its text.
+                let text = std::fs::read_to_string(&config_path)
+                    .with_context(|| format!("reading {}", config_path.display()))?;
+                if crate::experiment::parse(&text).ok().as_ref() != Some(&exp.config) {
+                    bail!("{}: run with other settings; choose another --out", dir.display());
+                }
             }
             if !summary_path.exists() {
                 std::fs::create_dir_all(&dir)?;
