@@ -227,6 +227,51 @@ impl Experiment {
     }
 }
 
+impl Experiment {
+    /// What the memory estimate needs to know of this run ([`crate::memory`]).
+    pub fn memory_shape(&self) -> memory::Shape {
+        let config = &self.config;
+        let learner = match &self.baseline {
+            Some(AlgorithmConfig::Trpo(c)) => {
+                memory::Learner::Gradient { batch: c.batch_trajectories, key: "trpo.batch_trajectories" }
+            }
+            Some(AlgorithmConfig::Cpo(c)) => {
+                memory::Learner::Gradient { batch: c.batch_trajectories, key: "cpo.batch_trajectories" }
+            }
+            Some(AlgorithmConfig::PpoLagrangian(c)) => memory::Learner::Gradient {
+                batch: c.batch_trajectories,
+                key: "ppo_lagrangian.batch_trajectories",
+            },
+            None => memory::Learner::Cce {
+                schedules: *self.params.schedules(),
+                n: config.cce.n,
+                beta: config.cce.beta,
+                archive: self.params.archive(),
+                covariance: match config.init.covariance {
+                    Covariance::Diag | Covariance::SepCma => memory::Form::Diagonal,
+                    Covariance::Full => memory::Form::Full,
+                    Covariance::Cma => memory::Form::Cma,
+                },
+            },
+        };
+        memory::Shape {
+            architecture: self.task.architecture().clone(),
+            hidden: match &config.task.scenario {
+                cce_rl::ScenarioConfig::Nav { hidden, .. } => Some(hidden.clone()),
+                cce_rl::ScenarioConfig::Lqr { .. } => None,
+            },
+            trajectories: config.task.trajectories,
+            exact: matches!(config.task.scenario, cce_rl::ScenarioConfig::Lqr { exact: true, .. }),
+            horizon: self.task.horizon(),
+            seeds: config.seeds.as_ref().map_or(1, Vec::len),
+            eval_trajectories: config.eval.trajectories,
+            certify_trajectories: config.certify.trajectories,
+            stop: config.stop.clone(),
+            learner,
+        }
+    }
+}
+
 impl ExperimentConfig {
     /// A built-in experiment by name.
     pub fn builtin(name: &str) -> Option<Result<Self>> {
@@ -304,7 +349,7 @@ impl ExperimentConfig {
         }
         .map(|b| b.with_bound(task.learning_bound()));
         let exp = Experiment { config: self, task, params, base, baseline };
-        memory::check(&memory::estimate(&exp, rayon::current_num_threads()), limit)?;
+        memory::check(&memory::estimate(&exp.memory_shape(), rayon::current_num_threads()), limit)?;
         if let Some(b) = &exp.baseline {
             let section = b.name();
             let env = crate::gradient::env(&exp, b)?;

@@ -18,10 +18,9 @@
 //! The limit is the smaller of [`FIXED_LIMIT`] and the memory the machine has free
 //! (`MemAvailable` of `/proc/meminfo` on Linux; the fixed limit alone elsewhere).
 
-use crate::experiment::{Covariance, Experiment};
 use anyhow::{bail, Result};
-use cce_baselines::AlgorithmConfig;
-use cce_rl::{Architecture, ScenarioConfig};
+use cce_core::{Schedules, StopRules};
+use cce_rl::Architecture;
 use std::fmt::Write as _;
 
 /// No run may need more than this, whatever the machine has free: 64 GB.
@@ -35,6 +34,68 @@ const PER_TRAJECTORY: f64 = 64.0;
 const JSON_F64: f64 = 40.0;
 /// Bytes per curve row: in memory and in the checkpoint's JSON.
 const PER_ROW: f64 = 900.0;
+
+/// What the estimate needs to know of a run, as plain settings (the experiment's
+/// checker fills it in; this module knows nothing of experiment files).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Shape {
+    /// The policy's shape.
+    pub architecture: Architecture,
+    /// The nav MLP's hidden widths (None for lqr), to name the key.
+    pub hidden: Option<Vec<usize>>,
+    /// M, trajectories per estimate (`task.trajectories`).
+    pub trajectories: usize,
+    /// G and H in closed form (exact lqr): one "trajectory" per estimate.
+    pub exact: bool,
+    /// N, steps per trajectory.
+    pub horizon: usize,
+    /// The seeds run.
+    pub seeds: usize,
+    /// `eval.trajectories`.
+    pub eval_trajectories: usize,
+    /// `certify.trajectories`.
+    pub certify_trajectories: usize,
+    /// `[stop]`.
+    pub stop: StopRules,
+    /// What learns.
+    pub learner: Learner,
+}
+
+/// The algorithm of a [`Shape`].
+#[derive(Clone, Debug, PartialEq)]
+pub enum Learner {
+    /// CCE.
+    Cce {
+        /// n_l, its population sizes.
+        schedules: Schedules,
+        /// `cce.n`.
+        n: usize,
+        /// `cce.beta`.
+        beta: f64,
+        /// `cce.archive`.
+        archive: usize,
+        /// The covariance form.
+        covariance: Form,
+    },
+    /// A gradient baseline.
+    Gradient {
+        /// Its trajectories per batch.
+        batch: usize,
+        /// The key of the batch size, e.g. `cpo.batch_trajectories`.
+        key: &'static str,
+    },
+}
+
+/// What a covariance form costs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Form {
+    /// O(D) (`diag`, `sep_cma`).
+    Diagonal,
+    /// A D x D covariance and its Cholesky factor (`full`).
+    Full,
+    /// A D x D covariance and its eigendecomposition (`cma`).
+    Cma,
+}
 
 /// One part of the estimate.
 #[derive(Clone, Debug, PartialEq)]
@@ -108,9 +169,7 @@ fn layers(architecture: &Architecture) -> Vec<(f64, f64, f64)> {
 
 /// Iterations the stopping rules allow at most, and the largest population on the way
 /// (None: no rule bounds the iterations).
-fn reach(exp: &Experiment, per_evaluation: f64) -> (Option<f64>, f64) {
-    let stop = &exp.config.stop;
-    let schedules = exp.params.schedules();
+fn reach(stop: &StopRules, schedules: &Schedules, beta: f64, per_evaluation: f64) -> (Option<f64>, f64) {
     let n1 = schedules.n(1) as f64;
     if stop.max_iterations.is_none() && stop.max_trajectories.is_none() && stop.max_evaluations.is_none() {
         return (None, n1);
@@ -120,7 +179,7 @@ fn reach(exp: &Experiment, per_evaluation: f64) -> (Option<f64>, f64) {
         stop.max_trajectories.map_or(f64::INFINITY, |v| v as f64),
         stop.max_evaluations.map_or(f64::INFINITY, |v| v as f64),
     );
-    if exp.config.cce.beta == 0.0 {
+    if beta == 0.0 {
         let l = max_it.min((max_traj / (n1 * per_evaluation)).ceil()).min((max_evals / n1).ceil());
         return (Some(l), n1);
     }
@@ -136,127 +195,112 @@ fn reach(exp: &Experiment, per_evaluation: f64) -> (Option<f64>, f64) {
     (Some(l as f64), largest)
 }
 
-/// The memory `exp` needs with `threads` worker threads.
-pub fn estimate(exp: &Experiment, threads: usize) -> Estimate {
-    let config = &exp.config;
-    let layers = layers(exp.task.architecture());
+/// The memory a run of `shape` needs with `threads` worker threads.
+pub fn estimate(shape: &Shape, threads: usize) -> Estimate {
+    let layers = layers(&shape.architecture);
     let dim: f64 = layers.iter().map(|(i, o, b)| i * o + b).sum::<f64>().max(1.0);
     // The rollout engine's f32 weights, output units padded to tiles of 32.
     let packed: f64 = layers.iter().map(|(i, o, _)| 4.0 * (o / 32.0).ceil() * 32.0 * (i + 1.0)).sum();
-    let hidden = match &config.task.scenario {
-        ScenarioConfig::Nav { hidden, .. } => Some(format!("task.scenario.nav.hidden = {hidden:?}")),
-        _ => None,
-    };
+    let hidden = shape.hidden.as_ref().map(|h| format!("task.scenario.nav.hidden = {h:?}"));
     let d_keys = || hidden.iter().cloned().collect::<Vec<_>>();
-    let m = config.task.trajectories as f64;
-    let exact = matches!(config.task.scenario, ScenarioConfig::Lqr { exact: true, .. });
-    let per_evaluation = if exact { 1.0 } else { m };
-    let seeds = config.seeds.as_ref().map_or(1, Vec::len) as f64;
+    let m = shape.trajectories as f64;
+    let per_evaluation = if shape.exact { 1.0 } else { m };
+    let seeds = shape.seeds as f64;
     let threads = threads.max(1) as f64;
-    let k = config.certify.trajectories as f64;
+    let k = shape.certify_trajectories as f64;
     let mut parts = Vec::new();
     let mut part = |what: String, keys: Vec<String>, bytes: f64| parts.push(Part { what, keys, bytes });
 
-    if let Some(baseline) = &exp.baseline {
-        let (batch, key) = match baseline {
-            AlgorithmConfig::Trpo(c) => (c.batch_trajectories, "trpo.batch_trajectories"),
-            AlgorithmConfig::Cpo(c) => (c.batch_trajectories, "cpo.batch_trajectories"),
-            AlgorithmConfig::PpoLagrangian(c) => (c.batch_trajectories, "ppo_lagrangian.batch_trajectories"),
-        };
-        let units: f64 = layers.iter().map(|(_, o, _)| o).sum();
-        let steps = batch as f64 * exp.task.horizon() as f64;
-        part(format!("the policy and its update vectors: 32 x {} f64s", count(dim)), d_keys(), 256.0 * dim);
-        let mut keys = vec![format!("{key} = {batch}")];
-        keys.extend(d_keys());
-        part(
-            format!("the batch: {} steps x (256 bytes + 24 per hidden unit)", count(steps)),
-            keys,
-            steps * (256.0 + 24.0 * units),
-        );
-    } else {
-        let (iterations, n) = reach(exp, per_evaluation);
-        let mut keys = vec![format!("cce.n = {}", config.cce.n)];
-        if config.cce.beta != 0.0 {
-            keys.push(format!("cce.beta = {}", config.cce.beta));
-        }
-        keys.extend(d_keys());
-        part(
-            format!("the population: {} samples x {} f64s", count(n), count(dim)),
-            keys,
-            n * (8.0 * dim + 64.0),
-        );
-        let archive = exp.params.archive() as f64;
-        let covariance = config.init.covariance;
-        let (factor, saved, form) = match covariance {
-            Covariance::Diag | Covariance::SepCma => (8.0 * 8.0 * dim, 4.0 * dim, "diagonal"),
-            Covariance::Full => (6.0 * 8.0 * dim * dim, 2.0 * dim * dim, "full, 6 x D^2 f64s"),
-            Covariance::Cma => (8.0 * 8.0 * dim * dim, dim * dim, "cma, 8 x D^2 f64s"),
-        };
-        // The covariance form is to blame only where it costs D^2.
-        let mut keys = match covariance {
-            Covariance::Full | Covariance::Cma => {
-                vec![format!("init.covariance = {:?}", covariance_name(covariance))]
-            }
-            Covariance::Diag | Covariance::SepCma => Vec::new(),
-        };
-        keys.extend(d_keys());
-        part(
-            format!("the distribution ({form}, D = {})", count(dim)),
-            keys.clone(),
-            factor + 8.0 * archive * dim,
-        );
-        let saved = saved + (archive + 3.0 * seeds) * dim;
-        part(format!("the checkpoint: {} f64s as JSON", count(saved)), keys, 2.0 * JSON_F64 * saved);
-        // As `Task::evaluate_population` groups them: up to 8 policies per call, fewer
-        // when that leaves under 4 calls per thread; one call per thread at a time.
-        let group = (n / (4.0 * threads)).floor().clamp(1.0, GROUP);
-        let workers = threads.min((n / group).ceil());
-        let mut keys = vec![format!("task.trajectories = {}", config.task.trajectories)];
-        keys.extend(d_keys());
-        part(
-            format!("the rollouts: {workers} threads x {group} policies x {} trajectories", count(m)),
-            keys,
-            workers * group * (m * PER_TRAJECTORY + packed),
-        );
-        let candidates = 1.0 + archive;
-        part(
-            format!("certification: {candidates} candidates x {} trajectories", count(k)),
-            vec![
-                format!("certify.trajectories = {}", config.certify.trajectories),
-                format!("cce.archive = {}", config.cce.archive),
-            ],
-            k * (16.0 * candidates + PER_TRAJECTORY),
-        );
-        if let Some(l) = iterations {
+    match &shape.learner {
+        Learner::Gradient { batch, key } => {
+            let units: f64 = layers.iter().map(|(_, o, _)| o).sum();
+            let steps = *batch as f64 * shape.horizon as f64;
             part(
-                format!("the curves: {} iterations x {seeds} seeds", count(l)),
-                stop_keys(exp),
-                l * seeds * PER_ROW,
+                format!("the policy and its update vectors: 32 x {} f64s", count(dim)),
+                d_keys(),
+                256.0 * dim,
+            );
+            let mut keys = vec![format!("{key} = {batch}")];
+            keys.extend(d_keys());
+            part(
+                format!("the batch: {} steps x (256 bytes + 24 per hidden unit)", count(steps)),
+                keys,
+                steps * (256.0 + 24.0 * units),
             );
         }
+        Learner::Cce { schedules, n: n1, beta, archive, covariance } => {
+            let (iterations, n) = reach(&shape.stop, schedules, *beta, per_evaluation);
+            let mut keys = vec![format!("cce.n = {n1}")];
+            if *beta != 0.0 {
+                keys.push(format!("cce.beta = {beta}"));
+            }
+            keys.extend(d_keys());
+            part(
+                format!("the population: {} samples x {} f64s", count(n), count(dim)),
+                keys,
+                n * (8.0 * dim + 64.0),
+            );
+            let archive = *archive as f64;
+            let (factor, saved, form) = match covariance {
+                Form::Diagonal => (8.0 * 8.0 * dim, 4.0 * dim, "diagonal"),
+                Form::Full => (6.0 * 8.0 * dim * dim, 2.0 * dim * dim, "full, 6 x D^2 f64s"),
+                Form::Cma => (8.0 * 8.0 * dim * dim, dim * dim, "cma, 8 x D^2 f64s"),
+            };
+            // The covariance form is to blame only where it costs D^2.
+            let mut keys = match covariance {
+                Form::Full => vec!["init.covariance = \"full\"".to_string()],
+                Form::Cma => vec!["init.covariance = \"cma\"".to_string()],
+                Form::Diagonal => Vec::new(),
+            };
+            keys.extend(d_keys());
+            part(
+                format!("the distribution ({form}, D = {})", count(dim)),
+                keys.clone(),
+                factor + 8.0 * archive * dim,
+            );
+            let saved = saved + (archive + 3.0 * seeds) * dim;
+            part(format!("the checkpoint: {} f64s as JSON", count(saved)), keys, 2.0 * JSON_F64 * saved);
+            // As `Task::evaluate_population` groups them: up to 8 policies per call, fewer
+            // when that leaves under 4 calls per thread; one call per thread at a time.
+            let group = (n / (4.0 * threads)).floor().clamp(1.0, GROUP);
+            let workers = threads.min((n / group).ceil());
+            let mut keys = vec![format!("task.trajectories = {}", shape.trajectories)];
+            keys.extend(d_keys());
+            part(
+                format!("the rollouts: {workers} threads x {group} policies x {} trajectories", count(m)),
+                keys,
+                workers * group * (m * PER_TRAJECTORY + packed),
+            );
+            let candidates = 1.0 + archive;
+            part(
+                format!("certification: {candidates} candidates x {} trajectories", count(k)),
+                vec![
+                    format!("certify.trajectories = {}", shape.certify_trajectories),
+                    format!("cce.archive = {archive}"),
+                ],
+                k * (16.0 * candidates + PER_TRAJECTORY),
+            );
+            if let Some(l) = iterations {
+                part(
+                    format!("the curves: {} iterations x {seeds} seeds", count(l)),
+                    stop_keys(&shape.stop),
+                    l * seeds * PER_ROW,
+                );
+            }
+        }
     }
-    let e = config.eval.trajectories as f64;
+    let e = shape.eval_trajectories as f64;
     part(
         format!("the final evaluation: {} trajectories", count(e)),
-        vec![format!("eval.trajectories = {}", config.eval.trajectories)],
+        vec![format!("eval.trajectories = {}", shape.eval_trajectories)],
         e * (PER_TRAJECTORY + 16.0),
     );
     parts.sort_by(|a, b| b.bytes.total_cmp(&a.bytes));
     Estimate { dim, parts }
 }
 
-fn covariance_name(c: Covariance) -> &'static str {
-    match c {
-        Covariance::Diag => "diag",
-        Covariance::Full => "full",
-        Covariance::Cma => "cma",
-        Covariance::SepCma => "sep_cma",
-    }
-}
-
 /// The `[stop]` rules that bound the iterations, as `key = value`.
-fn stop_keys(exp: &Experiment) -> Vec<String> {
-    let stop = &exp.config.stop;
+fn stop_keys(stop: &StopRules) -> Vec<String> {
     [
         ("stop.max_iterations", stop.max_iterations),
         ("stop.max_trajectories", stop.max_trajectories),
@@ -330,22 +374,40 @@ pub fn check(estimate: &Estimate, limit: Limit) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::experiment::ExperimentConfig;
-    use std::path::PathBuf;
 
-    fn lqr(extra: &str) -> Experiment {
-        let text = format!(
-            "name = \"t\"\nseeds = [0, 1]\n[task]\nbound = 10.0\ntrajectories = 10\n\
-             [task.scenario.lqr]\n{extra}\n[cce]\nn = 20\narchive = 4\n[stop]\nmax_iterations = 50\n\
-             [eval]\ntrajectories = 100\n[certify]\ntrajectories = 1000\n"
-        );
-        crate::experiment::parse(&text).unwrap().check(PathBuf::from(".")).unwrap()
+    /// The sampled lqr's shape: D = 2 (linear policy), M = 10, n = 20, diagonal.
+    fn lqr() -> Shape {
+        let schedules =
+            *cce_core::CceConfig { n: 20, ..Default::default() }.check(&[10.0]).unwrap().schedules();
+        Shape {
+            architecture: Architecture::Linear { inputs: 2, outputs: 1 },
+            hidden: None,
+            trajectories: 10,
+            exact: false,
+            horizon: 30,
+            seeds: 2,
+            eval_trajectories: 100,
+            certify_trajectories: 1000,
+            stop: StopRules::iterations(50),
+            learner: Learner::Cce { schedules, n: 20, beta: 0.0, archive: 4, covariance: Form::Diagonal },
+        }
     }
 
-    /// The sampled lqr (D = 2, linear policy), diagonal covariance, 1 thread, by hand.
+    /// The default nav MLP 4 -> 30 -> 30 -> 2 with `covariance` and `n` samples.
+    fn nav(covariance: Form, n: usize) -> Shape {
+        let schedules = *cce_core::CceConfig { n, ..Default::default() }.check(&[-0.5]).unwrap().schedules();
+        Shape {
+            architecture: Architecture::mlp(4, &[30, 30], 2),
+            hidden: Some(vec![30, 30]),
+            learner: Learner::Cce { schedules, n, beta: 0.0, archive: 4, covariance },
+            ..lqr()
+        }
+    }
+
+    /// The sampled lqr, 1 thread, by hand.
     #[test]
     fn the_estimate_of_a_small_config_is_the_hand_computed_one() {
-        let e = estimate(&lqr(""), 1);
+        let e = estimate(&lqr(), 1);
         assert_eq!(e.dim, 2.0);
         let by = |what: &str| e.parts.iter().find(|p| p.what.starts_with(what)).unwrap().bytes;
         // n = 20 samples of D = 2 f64s, plus 64 bytes of bookkeeping each.
@@ -366,28 +428,24 @@ mod tests {
 
     #[test]
     fn a_full_covariance_costs_d_squared() {
-        let text = crate::experiment::BUILTIN[0].2.replace("covariance = \"diag\"", "covariance = \"full\"");
-        let exp = crate::experiment::parse(&text).unwrap().check(PathBuf::from(".")).unwrap();
-        let e = estimate(&exp, 2);
+        let e = estimate(&nav(Form::Full, 100), 2);
         assert_eq!(e.dim, 1142.0);
-        let largest = &e.parts[0];
-        assert!(largest.what.starts_with("the checkpoint") || largest.what.starts_with("the distribution"));
         let d2 = 1142.0f64 * 1142.0;
         let distribution = e.parts.iter().find(|p| p.what.starts_with("the distribution")).unwrap();
         assert!(distribution.bytes >= 48.0 * d2 && distribution.bytes < 49.0 * d2);
+        assert_eq!(distribution.keys[0], "init.covariance = \"full\"");
+        let diagonal = estimate(&nav(Form::Diagonal, 100), 2);
+        assert!(diagonal.total() < e.total() / 100.0);
     }
 
     #[test]
     fn the_check_names_the_key_and_the_limit() {
-        let text = crate::experiment::BUILTIN[0].2.replace("n = 100\n", "n = 1000000\n");
-        let config: ExperimentConfig = crate::experiment::parse(&text).unwrap();
-        let exp = config.check_within(PathBuf::from("."), Limit::Fixed(f64::INFINITY)).unwrap();
-        let e = estimate(&exp, 2);
-        // 10^6 samples x 1142 f64s = 9.1 GB, the largest part.
+        let e = estimate(&nav(Form::Diagonal, 1_000_000), 2);
+        // 10^6 samples x 1142 f64s = 9.2 GB, the largest part.
         assert!(e.parts[0].what.starts_with("the population"));
         let err = check(&e, Limit::Available(2e9)).unwrap_err().to_string();
         assert!(
-            err.starts_with("cce.n = 1000000 and task.scenario.nav.hidden = [30, 30] need about 9."),
+            err.starts_with("cce.n = 1000000 and task.scenario.nav.hidden = [30, 30] need about 9.2 GB"),
             "{err}"
         );
         assert!(err.ends_with("more than the 2.0 GB this machine has free"), "{err}");

@@ -236,7 +236,7 @@ fn check_memory(planned: &[(String, Vec<String>, Experiment)]) -> Result<()> {
         .map(|(name, _, exp)| memory::Part {
             what: format!("cell {name}"),
             keys: vec![format!("running {} cells at once (--threads)", threads.min(planned.len()))],
-            bytes: memory::estimate(exp, threads).total(),
+            bytes: memory::estimate(&exp.memory_shape(), threads).total(),
         })
         .collect();
     parts.sort_by(|a, b| b.bytes.total_cmp(&a.bytes));
