@@ -4,8 +4,8 @@
 //! The certification trajectories come from their own stream, which learning never
 //! uses, and are counted apart from the learning budget.
 
+use crate::estimate::gaussian_returns;
 use crate::experiment::Experiment;
-use crate::gradient;
 use anyhow::Result;
 use cce_baselines::nav::TaskEnv;
 use cce_baselines::GaussianMlp;
@@ -39,7 +39,7 @@ pub fn gaussian(
     trajectories: usize,
     confidence: f64,
 ) -> Result<Certificate> {
-    let (j, z) = gradient::returns(env, policy, seed, trajectories)?;
+    let (j, z) = gaussian_returns(env, policy, seed, trajectories)?;
     let support = exp.task.cost_support();
     Ok(certify(&[CandidateReturns { j, z }], support, exp.task.bound(), confidence)?)
 }

@@ -3,56 +3,19 @@
 //! plain data (serde, unknown keys rejected); [`ExperimentConfig::check`] validates it into
 //! the runtime types before anything is written to disk.
 //!
-//! The built-in experiments are such files, embedded in the binary (`cce list`,
-//! `cce show NAME`).
+//! The built-in experiments are such files (`builtin.rs`).
 
 use crate::memory::{self, Limit};
 use anyhow::{bail, Context, Result};
 use cce_baselines::cpo::CpoConfig;
+use cce_baselines::nav::TaskEnv;
 use cce_baselines::ppo_lagrangian::PpoLagrangianConfig;
 use cce_baselines::trpo::TrpoConfig;
 use cce_baselines::AlgorithmConfig;
 use cce_core::{CceConfig, CceParams, CertifyConfig, StopRules};
 use cce_rl::{Task, TaskConfig};
 use serde::{Deserialize, Serialize};
-use std::path::{Path, PathBuf};
-
-/// The built-in experiments: (name, one-line description, TOML text).
-pub const BUILTIN: &[(&str, &str, &str)] = &[
-    (
-        "nav-exp1",
-        "nav, J1 / Z1 (G absorbing), d = -0.5, random infeasible start",
-        include_str!("../experiments/nav-exp1.toml"),
-    ),
-    (
-        "nav-exp1-feasible",
-        "nav, experiment 1 from a feasible initial policy",
-        include_str!("../experiments/nav-exp1-feasible.toml"),
-    ),
-    ("nav-exp2", "nav, J2 / Z2 (both non-Markovian), d = -0.5", include_str!("../experiments/nav-exp2.toml")),
-    ("nav-exp3", "nav, J2 / Z3 (steps in G), d = -5", include_str!("../experiments/nav-exp3.toml")),
-    ("nav-exp4", "nav, J1 / Z4 (reach G, never B), d = -0.5", include_str!("../experiments/nav-exp4.toml")),
-    (
-        "nav-world-a",
-        "nav, J1 / Z4 in a world of our own (G small, up; B in the way), d = -0.5",
-        include_str!("../experiments/nav-world-a.toml"),
-    ),
-    (
-        "nav-world-b",
-        "nav, J1 / Z1 in a world of our own (G far, low; larger B), d = -0.5",
-        include_str!("../experiments/nav-world-b.toml"),
-    ),
-    (
-        "lqr",
-        "constrained LQR, sampled (M = 100 trajectories), d = 10",
-        include_str!("../experiments/lqr.toml"),
-    ),
-    (
-        "lqr-exact",
-        "constrained LQR, closed-form G and H, d = 10",
-        include_str!("../experiments/lqr-exact.toml"),
-    ),
-];
+use std::path::PathBuf;
 
 /// How the initial policy (the mean of CCE's first distribution) is chosen.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -227,7 +190,48 @@ impl Experiment {
     }
 }
 
+/// A gradient baseline's batch size, initial log std and hidden widths.
+pub fn baseline_settings(config: &AlgorithmConfig) -> (usize, f64, Vec<usize>) {
+    match config {
+        AlgorithmConfig::Trpo(c) => (c.batch_trajectories, c.init_log_std, c.hidden.clone()),
+        AlgorithmConfig::Cpo(c) => (c.batch_trajectories, c.init_log_std, c.hidden.clone()),
+        AlgorithmConfig::PpoLagrangian(c) => (c.batch_trajectories, c.init_log_std, c.hidden.clone()),
+    }
+}
+
 impl Experiment {
+    /// The trajectory budget of a gradient baseline's run: `[stop] max_trajectories`, or
+    /// `max_iterations` x the batch size.
+    pub fn baseline_budget(&self, config: &AlgorithmConfig) -> Result<u64> {
+        let (batch, _, _) = baseline_settings(config);
+        match (self.config.stop.max_trajectories, self.config.stop.max_iterations) {
+            (Some(t), _) => Ok(t),
+            (None, Some(i)) => Ok(i * batch as u64),
+            _ => bail!("[stop] the gradient baselines need max_trajectories or max_iterations"),
+        }
+    }
+
+    /// The nav task as a gradient baseline's environment, checked against its policy.
+    pub fn baseline_env(&self, config: &AlgorithmConfig) -> Result<TaskEnv> {
+        let env = TaskEnv::new(self.task.clone())
+            .map_err(anyhow::Error::from_boxed)
+            .context("[task] the gradient baselines need a nav task")?;
+        let (_, _, hidden) = baseline_settings(config);
+        let task_sizes = match self.task.architecture() {
+            cce_rl::Architecture::Mlp { sizes } => sizes.clone(),
+            _ => bail!("[task] the gradient baselines need an MLP policy"),
+        };
+        if task_sizes[1..task_sizes.len() - 1] != hidden[..] {
+            bail!(
+                "[{}] hidden = {hidden:?} differs from [task.scenario.nav] hidden = {:?}: the baselines start \
+                 from the same initial policy as CCE, so the shapes must agree",
+                config.name(),
+                &task_sizes[1..task_sizes.len() - 1]
+            );
+        }
+        Ok(env)
+    }
+
     /// What the memory estimate needs to know of this run ([`crate::memory`]).
     pub fn memory_shape(&self) -> memory::Shape {
         let config = &self.config;
@@ -273,30 +277,6 @@ impl Experiment {
 }
 
 impl ExperimentConfig {
-    /// A built-in experiment by name.
-    pub fn builtin(name: &str) -> Option<Result<Self>> {
-        BUILTIN
-            .iter()
-            .find(|(n, _, _)| *n == name)
-            .map(|(n, _, text)| parse(text).with_context(|| format!("built-in experiment {n}")))
-    }
-
-    /// A built-in experiment's name or a TOML file's path.
-    pub fn load(name_or_path: &str) -> Result<(Self, PathBuf)> {
-        if let Some(config) = Self::builtin(name_or_path) {
-            return Ok((config?, PathBuf::from(".")));
-        }
-        let path = Path::new(name_or_path);
-        if !path.exists() {
-            let names: Vec<&str> = BUILTIN.iter().map(|(n, _, _)| *n).collect();
-            bail!("{name_or_path}: no such file, and not a built-in experiment ({})", names.join(", "));
-        }
-        let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-        let config = parse(&text).with_context(|| format!("in {}", path.display()))?;
-        let base = path.parent().map(Path::to_path_buf).unwrap_or_else(|| PathBuf::from("."));
-        Ok((config, base))
-    }
-
     /// Validate into an [`Experiment`], refusing one that needs more memory than this
     /// machine has free ([`crate::memory`]).
     pub fn check(self, base: PathBuf) -> Result<Experiment> {
@@ -352,14 +332,14 @@ impl ExperimentConfig {
         memory::check(&memory::estimate(&exp.memory_shape(), rayon::current_num_threads()), limit)?;
         if let Some(b) = &exp.baseline {
             let section = b.name();
-            let env = crate::gradient::env(&exp, b)?;
+            let env = exp.baseline_env(b)?;
             let checked = match b {
                 AlgorithmConfig::Trpo(c) => c.check(&env).map(drop),
                 AlgorithmConfig::Cpo(c) => c.check(&env).map(drop),
                 AlgorithmConfig::PpoLagrangian(c) => c.check(&env).map(drop),
             };
-            checked.map_err(|e| anyhow::anyhow!("[{section}] {e}"))?;
-            crate::gradient::budget(&exp, b)?;
+            checked.with_context(|| format!("[{section}]"))?;
+            exp.baseline_budget(b)?;
         }
         Ok(exp)
     }
@@ -370,81 +350,9 @@ impl ExperimentConfig {
         let table = toml::Table::try_from(self).context("the experiment as TOML")?;
         Ok(crate::toml_text::to_text(&table))
     }
-
-    /// What `cce show NAME` prints: the built-in file's opening comments, then the
-    /// experiment as [`Self::to_toml`] writes it.
-    pub fn show(name: &str) -> Option<Result<String>> {
-        let (_, _, text) = BUILTIN.iter().find(|(n, _, _)| *n == name)?;
-        let comments: String =
-            text.lines().take_while(|l| l.starts_with('#')).map(|l| format!("{l}\n")).collect();
-        let shown = Self::builtin(name)?.and_then(|c| c.to_toml()).map(|t| format!("{comments}\n{t}"));
-        Some(shown)
-    }
 }
 
 /// Parse an experiment's TOML text; errors name the key and the value.
 pub fn parse(text: &str) -> Result<ExperimentConfig> {
     toml::from_str(text).map_err(|e| anyhow::anyhow!("{}", e.to_string().trim_end()))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// The embedded files are the library's experiments and defaults, written out.
-    #[test]
-    fn builtin_files_match_the_library() {
-        let d = cce_rl::defaults::nav_cce();
-        for (name, k) in
-            [("nav-exp1", 1), ("nav-exp1-feasible", 1), ("nav-exp2", 2), ("nav-exp3", 3), ("nav-exp4", 4)]
-        {
-            let c = ExperimentConfig::builtin(name).unwrap().unwrap();
-            assert_eq!(c.name, name);
-            let task = TaskConfig { trajectories: d.trajectories, ..TaskConfig::nav_experiment(k).unwrap() };
-            assert_eq!(c.task, task, "{name}");
-            assert_eq!(c.cce, d.cce, "{name}");
-            assert_eq!(c.stop, d.stop, "{name}");
-            assert_eq!(c.init.std, d.initial_std, "{name}");
-            let kind = if name.ends_with("feasible") { InitKind::Feasible } else { InitKind::Infeasible };
-            assert_eq!(c.init.kind, kind);
-            assert_eq!(c.seeds, Some(vec![0, 1, 2, 3, 4]));
-            c.check(PathBuf::from(".")).unwrap();
-        }
-        // Sampled lqr estimates G and H on M = 100 trajectories, not the library's 10: with
-        // 10 the elites are the lucky estimates and the final mean ends truly infeasible
-        // (checked with the closed forms: H 10.4-14.1 for 5 seeds; with 100: 9.2-10.0).
-        let sampled = TaskConfig { trajectories: 100, ..TaskConfig::lqr_sampled() };
-        for (name, task) in [("lqr", sampled), ("lqr-exact", TaskConfig::lqr_exact())] {
-            let c = ExperimentConfig::builtin(name).unwrap().unwrap();
-            assert_eq!(c.task, task);
-            // The infeasible start of `docs/lqr.md`: mean K = (-10, -10), std 3.
-            assert_eq!(
-                (c.init.kind, c.init.values.clone(), c.init.std),
-                (InitKind::Values, Some(vec![-10.0, -10.0]), 3.0)
-            );
-            c.check(PathBuf::from(".")).unwrap();
-        }
-    }
-
-    /// `cce show` prints every built-in experiment in the compact form, which parses
-    /// back to the same experiment, and the embedded files are that text.
-    #[test]
-    fn show_parses_back_to_the_same_experiment_and_is_the_file() {
-        for (name, _, text) in BUILTIN {
-            let shown = ExperimentConfig::show(name).unwrap().unwrap();
-            assert_eq!(parse(&shown).unwrap(), ExperimentConfig::builtin(name).unwrap().unwrap(), "{name}");
-            assert_eq!(&shown, text, "{name}: experiments/{name}.toml is not in the form `cce show` prints");
-            assert!(!shown.contains(".objective") && !shown.contains(".cost"), "{name}: nested functionals");
-        }
-        assert!(ExperimentConfig::show("nope").is_none());
-    }
-
-    #[test]
-    fn errors_name_the_key_and_value() {
-        let text = BUILTIN[0].2.replace("rho = 0.2", "rho = \"high\"");
-        let err = parse(&text).unwrap_err().to_string();
-        assert!(err.contains("rho") && err.contains("high"), "{err}");
-        let err = parse(&BUILTIN[0].2.replace("[cce]", "[cce]\nrhoo = 1")).unwrap_err().to_string();
-        assert!(err.contains("unknown field") && err.contains("rhoo"), "{err}");
-    }
 }

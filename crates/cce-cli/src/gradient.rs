@@ -6,125 +6,42 @@
 //!   becomes the Gaussian policy's mean network (linear output, actions clipped by the
 //!   environment, where CCE's policy squashes with tanh, so the two act alike only where
 //!   the output lies well inside [-1, 1]), with the algorithm's `init_log_std`.
-//! - The budget is `[stop] max_trajectories`, or `max_iterations` x the batch size.
+//! - The budget is `[stop] max_trajectories`, or `max_iterations` x the batch size
+//!   ([`Experiment::baseline_budget`]).
 //! - `objective` and `constraint` are the mean-action policy's, on fresh start states
 //!   (the algorithm's `eval_episodes`); `sampled_*` the sampled-action policy's.
 //! - Checkpoints are per seed: a killed run redoes the seed it was in (with the same
 //!   numbers, every random stream being named by seed and iteration).
 
 use crate::curves::CurveRow;
-use crate::experiment::Experiment;
-use crate::run::{LastIteration, PolicyEstimate, Returned, SeedSummary};
-use anyhow::{bail, Context, Result};
-use cce_baselines::nav::TaskEnv;
-use cce_baselines::rollout::rollout;
+use crate::estimate::gaussian_estimate;
+use crate::experiment::{baseline_settings, Experiment};
+use crate::init::initial_policy;
+use crate::progress::new_bar;
+use crate::schema::{GaussianPolicy, PolicyFile, Returned, SeedResult, SeedSummary, Totals};
+use anyhow::{Context, Result};
 use cce_baselines::{AlgorithmConfig, GaussianMlp, IterationReport, RunSpec};
 use cce_core::rng::{derive_seed, Purpose};
 use cce_core::StopReason;
-use indicatif::ProgressBar;
-use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
 
-/// A Gaussian MLP policy as saved in `policy-SEED.json` (layout: each layer's W
-/// row-major (out x in), then b, then the log std per action).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct GaussianPolicy {
-    /// Layer sizes, input first.
-    pub sizes: Vec<usize>,
-    /// The flat parameters.
-    pub params: Vec<f64>,
-}
-
-impl GaussianPolicy {
-    /// The policy.
-    pub fn build(&self) -> Result<GaussianMlp> {
-        GaussianMlp::new(self.sizes.clone(), self.params.clone()).map_err(anyhow::Error::new)
-    }
-}
-
-/// Settings that differ between the algorithms.
-fn batch_and_log_std(config: &AlgorithmConfig) -> (usize, f64, Vec<usize>) {
-    match config {
-        AlgorithmConfig::Trpo(c) => (c.batch_trajectories, c.init_log_std, c.hidden.clone()),
-        AlgorithmConfig::Cpo(c) => (c.batch_trajectories, c.init_log_std, c.hidden.clone()),
-        AlgorithmConfig::PpoLagrangian(c) => (c.batch_trajectories, c.init_log_std, c.hidden.clone()),
-    }
-}
-
-/// The trajectory budget of a baseline run.
-pub fn budget(exp: &Experiment, config: &AlgorithmConfig) -> Result<u64> {
-    let (batch, _, _) = batch_and_log_std(config);
-    match (exp.config.stop.max_trajectories, exp.config.stop.max_iterations) {
-        (Some(t), _) => Ok(t),
-        (None, Some(i)) => Ok(i * batch as u64),
-        _ => bail!("[stop] the gradient baselines need max_trajectories or max_iterations"),
-    }
-}
-
-/// The nav task as the baselines' environment, checked against the algorithm's policy.
-pub fn env(exp: &Experiment, config: &AlgorithmConfig) -> Result<TaskEnv> {
-    let env = TaskEnv::new(exp.task.clone())
-        .map_err(|e| anyhow::anyhow!("[task] the gradient baselines need a nav task: {e}"))?;
-    let (_, _, hidden) = batch_and_log_std(config);
-    let task_sizes = match exp.task.architecture() {
-        cce_rl::Architecture::Mlp { sizes } => sizes.clone(),
-        _ => bail!("[task] the gradient baselines need an MLP policy"),
-    };
-    if task_sizes[1..task_sizes.len() - 1] != hidden[..] {
-        bail!(
-            "[{}] hidden = {hidden:?} differs from [task.scenario.nav] hidden = {:?}: the baselines start from \
-             the same initial policy as CCE, so the shapes must agree",
-            config.name(),
-            &task_sizes[1..task_sizes.len() - 1]
-        );
-    }
-    Ok(env)
-}
-
-/// J and Z of the policy's mean action on `n` fresh start states of `seed`.
-pub fn returns(env: &TaskEnv, policy: &GaussianMlp, seed: u64, n: usize) -> Result<(Vec<f64>, Vec<f64>)> {
-    let results: Vec<(f64, f64)> = (0..n as u64)
-        .into_par_iter()
-        .map(|i| {
-            let t = rollout(env, derive_seed(seed, Purpose::User, 0xB45E, i), |o| policy.mean(o))
-                .map_err(anyhow::Error::from_boxed)?;
-            Ok((t.objective(), t.cost()))
-        })
-        .collect::<Result<_>>()?;
-    Ok(results.into_iter().unzip())
-}
-
-/// E\[J\] and H of the policy's mean action on `n` fresh start states, with standard errors.
-pub fn estimate(
-    env: &TaskEnv,
-    policy: &GaussianMlp,
-    bound: f64,
-    seed: u64,
-    n: usize,
-) -> Result<PolicyEstimate> {
-    let (j, z) = returns(env, policy, seed, n)?;
-    Ok(PolicyEstimate::from_returns(&j, &z, bound))
-}
-
-/// One seed of a baseline: its summary entry, curve rows and final policy.
-pub fn run_seed(
-    exp: &Experiment,
-    config: &AlgorithmConfig,
-    seed: u64,
-    theta0: Vec<f64>,
-    progress: &ProgressBar,
-) -> Result<(SeedSummary, Vec<CurveRow>, GaussianPolicy)> {
-    let env = env(exp, config)?;
+/// One seed of a baseline, from the seed's initial policy ([`crate::init`]): its summary
+/// entry, curve rows and final policy; a progress bar unless `quiet`.
+pub fn run_seed(exp: &Experiment, config: &AlgorithmConfig, seed: u64, quiet: bool) -> Result<SeedResult> {
+    let theta0 = initial_policy(exp, seed)?;
+    let label = format!("{} {} seed {seed}", exp.config.name, config.name());
+    let progress = new_bar(&label, exp.baseline_budget(config)?, "traj", quiet);
+    let env = exp.baseline_env(config)?;
     let d = exp.task.bound();
-    let (_, log_std, hidden) = batch_and_log_std(config);
+    let (_, log_std, hidden) = baseline_settings(config);
     let sizes: Vec<usize> = std::iter::once(4).chain(hidden).chain(std::iter::once(2)).collect();
     let initial_policy =
         GaussianMlp::from_mean_params(sizes.clone(), &theta0, log_std).map_err(anyhow::Error::new)?;
     let eval_n = exp.config.eval.trajectories;
-    let initial = estimate(&env, &initial_policy, d, derive_seed(seed, Purpose::User, 0xB45F, 0), eval_n)?;
+    let initial =
+        gaussian_estimate(&env, &initial_policy, d, derive_seed(seed, Purpose::User, 0xB45F, 0), eval_n)?;
     let spec = RunSpec {
         seed,
-        budget_trajectories: budget(exp, config)?,
+        budget_trajectories: exp.baseline_budget(config)?,
         initial_params: Some(initial_policy.params().to_vec()),
     };
     let name = config.name().to_string();
@@ -161,9 +78,10 @@ pub fn run_seed(
         });
     };
     let result = config.train(&env, &spec, &mut observer).with_context(|| format!("{name}, seed {seed}"))?;
+    progress.finish_and_clear();
     let last = rows.last().context("the budget allowed no iteration")?.clone();
     let final_evaluation =
-        estimate(&env, &result.policy, d, derive_seed(seed, Purpose::User, 0xB45F, 1), eval_n)?;
+        gaussian_estimate(&env, &result.policy, d, derive_seed(seed, Purpose::User, 0xB45F, 1), eval_n)?;
     let certify = &exp.config.certify;
     let certificate = crate::certify::gaussian(
         exp,
@@ -173,25 +91,23 @@ pub fn run_seed(
         certify.trajectories,
         certify.confidence,
     )?;
-    let summary = SeedSummary {
-        seed,
-        returned: Returned::new(Some(certificate), &final_evaluation),
-        final_evaluation,
-        last_iteration: LastIteration {
-            iteration: last.iteration,
-            objective: last.objective,
-            constraint: last.constraint,
-            feasible: last.feasible,
-        },
-        best_feasible: None,
-        initial,
-        iterations: last.iteration,
+    let totals = Totals {
         trajectories: last.trajectories,
         evaluations: last.iteration,
         wall_seconds: last.wall_seconds,
         trajectories_to_first_feasible: rows.iter().find(|r| r.feasible).map(|r| r.trajectories),
         stop_reasons: vec![StopReason::MaxTrajectories { trajectories: last.trajectories }],
     };
-    let policy = GaussianPolicy { sizes, params: result.policy.params().to_vec() };
-    Ok((summary, rows, policy))
+    let returned = Returned::new(Some(certificate), &final_evaluation);
+    let summary = SeedSummary::new(seed, returned, final_evaluation, None, initial, &rows, totals)?;
+    let policy = PolicyFile {
+        seed,
+        algorithm: config.name().to_string(),
+        returned: None,
+        certificate: summary.returned.certificate.clone(),
+        mean: None,
+        gaussian: Some(GaussianPolicy { sizes, params: result.policy.params().to_vec() }),
+        best_feasible: None,
+    };
+    Ok(SeedResult { summary, rows, policy })
 }

@@ -1,28 +1,46 @@
 //! `cce`: constrained policy search with the Constrained Cross-Entropy method, from
 //! experiment files. See `cce --help` and the README.
 //!
-//! Layout: [`experiment`] parses and checks experiment files; [`run`] runs them and
-//! writes the run folder; [`curves`] is the CSV format the plots read; [`plot`] draws;
-//! [`reproduce`] runs the paper's study. Dependencies point one way: this crate uses
-//! `cce-rl` and `cce-core`, never the reverse.
+//! Layout, each module using only those below it (this file dispatches the commands):
+//!
+//! | layer | modules |
+//! |---|---|
+//! | commands | [`reproduce`], [`sweep`], [`eval`], [`bench`] |
+//! | a run | [`run`]: new, resume, the seed loop, checkpoints |
+//! | one seed | [`cce_seed`] (CCE), [`gradient`] (the baselines) |
+//! | a seed's parts | [`init`], [`progress`], [`certify`], [`estimate`], [`plots`] (of run folders; drawing in [`plot`]) |
+//! | run-folder files | [`schema`] (summary.json, policy-SEED.json), [`checkpoint`], [`curves`] |
+//! | experiments | [`builtin`], [`experiment`], [`memory`], [`toml_text`], [`files`] |
+//!
+//! Dependencies point one way: this crate uses `cce-baselines`, `cce-rl` and `cce-core`,
+//! never the reverse.
 
+mod bench;
+mod builtin;
+mod cce_seed;
 mod certify;
+mod checkpoint;
 mod curves;
+mod estimate;
+mod eval;
 mod experiment;
 mod files;
 mod gradient;
+mod init;
 mod memory;
 mod plot;
+mod plots;
+mod progress;
 mod reproduce;
 mod run;
+mod schema;
 mod sweep;
 mod toml_text;
 
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
-use experiment::{Experiment, ExperimentConfig, BUILTIN};
 use run::RunOptions;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
@@ -238,20 +256,20 @@ fn main() -> ExitCode {
 fn dispatch(cli: Cli) -> Result<()> {
     match cli.command {
         Command::List => {
-            for (name, description, _) in BUILTIN {
+            for (name, description, _) in builtin::BUILTIN {
                 println!("{name:<18} {description}");
             }
             Ok(())
         }
         Command::Show { name } => {
-            let Some(text) = ExperimentConfig::show(&name) else {
+            let Some(text) = builtin::show(&name) else {
                 bail!("no built-in experiment {name:?} (see `cce list`)");
             };
             print!("{}", text?);
             Ok(())
         }
         Command::Run { experiment, seeds, seed, out, force, common } => {
-            let (mut config, base) = ExperimentConfig::load(&experiment)?;
+            let (mut config, base) = builtin::load(&experiment)?;
             if let Some(k) = seeds {
                 if k == 0 {
                     bail!("--seeds must be at least 1");
@@ -262,75 +280,17 @@ fn dispatch(cli: Cli) -> Result<()> {
                 config.seeds = Some(vec![s]);
             }
             let options = common.options()?;
-            run_new(config, base, &experiment, out, force, &options).map(|_| ())
+            run::run_new(config, base, &experiment, out, force, &options).map(|_| ())
         }
-        Command::Resume { dir, common } => {
-            let options = common.options()?;
-            let path = dir.join("config.toml");
-            let text = std::fs::read_to_string(&path)
-                .with_context(|| format!("{}: not a run folder (no config.toml)", dir.display()))?;
-            let config = experiment::parse(&text).with_context(|| format!("in {}", path.display()))?;
-            let exp = config.check(dir.clone()).with_context(|| format!("in {}", path.display()))?;
-            run::run_in(&exp, &dir, &options)?;
-            finish(&exp, &dir, &options)
-        }
+        Command::Resume { dir, common } => run::resume(&dir, &common.options()?),
         Command::Eval { policy, experiment, trajectories, seed, best, confidence, json } => {
-            let (config, base) = ExperimentConfig::load(&experiment)?;
+            let (config, base) = builtin::load(&experiment)?;
             let exp = config.check(base)?;
-            if trajectories < 2 {
-                bail!("--trajectories must be at least 2");
-            }
-            let certify = cce_core::CertifyConfig { confidence, trajectories };
-            certify.check()?;
-            let file: Option<run::PolicyFile> = files::read_json(&policy).ok();
-            let (e, certificate) = if let Some(gaussian) = file.as_ref().and_then(|f| f.gaussian.clone()) {
-                // A gradient baseline's policy: its mean action.
-                let env = cce_baselines::nav::TaskEnv::new(exp.task.clone())
-                    .map_err(|e| anyhow::anyhow!("the experiment's task cannot run this policy: {e}"))?;
-                let policy = gaussian.build()?;
-                let e = gradient::estimate(&env, &policy, exp.task.bound(), seed, trajectories)?;
-                (e, Some(certify::gaussian(&exp, &env, &policy, seed, trajectories, confidence)?))
-            } else {
-                let saved = if best {
-                    file.and_then(|f| f.best_feasible).context("no best feasible policy in this file")?
-                } else {
-                    run::read_policy(&policy)?
-                };
-                if &saved.architecture != exp.task.architecture() {
-                    bail!(
-                        "{}: the policy's architecture does not fit the experiment's task",
-                        policy.display()
-                    );
-                }
-                let e = run::estimate_with(&exp, &saved.theta, seed, trajectories)?;
-                let exact =
-                    matches!(exp.task.config().scenario, cce_rl::ScenarioConfig::Lqr { exact: true, .. });
-                let c = if exact { None } else { Some(exp.task.certify(&[&saved.theta], seed, &certify)?) };
-                (e, c)
-            };
-            if json {
-                println!("{}", serde_json::json!({ "estimate": e, "certificate": certificate }));
-            } else {
-                println!(
-                    "E[J] = {:.4} ± {:.4}\nH    = {:.4} ± {:.4}  (d = {}: {})\n({} trajectories, seed {seed})",
-                    e.objective,
-                    e.objective_se,
-                    e.constraint,
-                    e.constraint_se,
-                    exp.task.bound(),
-                    if e.feasible { "feasible" } else { "infeasible" },
-                    e.trajectories
-                );
-                match certificate {
-                    Some(c) => println!("{}", c.statement()),
-                    None => println!("(exact H: no certificate needed)"),
-                }
-            }
-            Ok(())
+            eval::eval(&exp, &policy, &eval::EvalOptions { trajectories, seed, best, confidence, json })
         }
         Command::Sweep { experiment, set, seeds, budget, out, threads, quiet } => {
             set_threads(threads)?;
-            let (config, base) = ExperimentConfig::load(&experiment)?;
+            let (config, base) = builtin::load(&experiment)?;
             let axes = set.iter().map(|s| sweep::parse_axis(s)).collect::<Result<Vec<_>>>()?;
             let out = out.unwrap_or_else(|| {
                 PathBuf::from("results").join(format!("sweep-{}-{}", config.name, files::timestamp()))
@@ -344,67 +304,15 @@ fn dispatch(cli: Cli) -> Result<()> {
         }
         Command::Plot { dirs, out } => {
             let out = out.unwrap_or_else(|| dirs[0].clone());
-            reproduce::plot_runs(&dirs, &out)
+            plots::plot_runs(&dirs, &out)
         }
         Command::Bench { what: Bench::Rollout { policies, trajectories, json, threads } } => {
             set_threads(threads)?;
-            if policies == 0 || trajectories == 0 {
-                bail!("--policies and --trajectories must be at least 1");
-            }
-            let r = cce_rl::bench::rollout(policies, trajectories, 0)?;
-            if json {
-                let value = serde_json::json!({
-                    "policies": r.policies, "trajectories": r.trajectories, "horizon": r.horizon,
-                    "env_steps_per_sec": r.env_steps_per_sec, "seconds": r.seconds,
-                    "repetitions": r.repetitions, "path": r.path, "threads": r.threads,
-                });
-                println!("{value}");
-            } else {
-                println!(
-                    "{:.1} M env-steps/s  ({} policies x {} trajectories x {} steps in {:.2} ms; {} threads; kernel {})",
-                    r.env_steps_per_sec / 1e6,
-                    r.policies,
-                    r.trajectories,
-                    r.horizon,
-                    r.seconds * 1e3,
-                    r.threads,
-                    r.path
-                );
-            }
-            Ok(())
+            bench::rollout(policies, trajectories, json)
         }
         Command::Bench { what: Bench::Iteration { iterations, json, threads } } => {
             set_threads(threads)?;
-            if iterations == 0 {
-                bail!("--iterations must be at least 1");
-            }
-            let r = cce_rl::bench::iteration(iterations, 0)?;
-            let total = r.sampling + r.rollout + r.update;
-            if json {
-                let value = serde_json::json!({
-                    "iterations": r.iterations, "policies": r.policies, "trajectories": r.trajectories,
-                    "dim": r.dim, "sampling_seconds": r.sampling, "rollout_seconds": r.rollout,
-                    "update_seconds": r.update, "path": r.path, "threads": r.threads,
-                });
-                println!("{value}");
-            } else {
-                let pct = |x: f64| 100.0 * x / total;
-                println!(
-                    "one CCE iteration: {:.2} ms = sampling {:.2} ms ({:.0}%) + rollout {:.2} ms ({:.0}%) + update {:.2} ms ({:.0}%)",
-                    total * 1e3,
-                    r.sampling * 1e3,
-                    pct(r.sampling),
-                    r.rollout * 1e3,
-                    pct(r.rollout),
-                    r.update * 1e3,
-                    pct(r.update)
-                );
-                println!(
-                    "  ({} policies x {} trajectories, dim {}, mean of {} iterations; {} threads; kernel {})",
-                    r.policies, r.trajectories, r.dim, r.iterations, r.threads, r.path
-                );
-            }
-            Ok(())
+            bench::iteration(iterations, json)
         }
         Command::Reproduce { quick, figures, budgets, out, force, common } => {
             let options = common.options()?;
@@ -417,74 +325,4 @@ fn dispatch(cli: Cli) -> Result<()> {
             reproduce::reproduce(&reproduce::Study { quick, figures, budgets }, &out, force, &options)
         }
     }
-}
-
-/// Check an experiment, make its run folder and run it. Nothing is created when the
-/// experiment is invalid.
-pub fn run_new(
-    mut config: ExperimentConfig,
-    base: PathBuf,
-    source: &str,
-    out: Option<PathBuf>,
-    force: bool,
-    options: &RunOptions,
-) -> Result<(Experiment, PathBuf)> {
-    if config.seeds.is_none() {
-        let drawn = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map(|d| d.as_nanos() as u64)
-            .unwrap_or(0)
-            % 1_000_000;
-        eprintln!("no seeds given: drew seed {drawn} (recorded in config.toml)");
-        config.seeds = Some(vec![drawn]);
-    }
-    if let Some(file) = &config.init.file {
-        // Record an absolute path so that config.toml reruns from anywhere.
-        let absolute = std::path::absolute(base.join(file)).unwrap_or_else(|_| base.join(file));
-        config.init.file = Some(absolute);
-    }
-    let exp = config.check(base).with_context(|| format!("in {source}"))?;
-    let dir = out.unwrap_or_else(|| {
-        PathBuf::from("results").join(format!(
-            "{}-{}-{}",
-            exp.config.name,
-            exp.config.algorithm.name(),
-            files::timestamp()
-        ))
-    });
-    prepare_dir(&dir, force)?;
-    files::write_atomic(&dir.join("config.toml"), exp.config.to_toml()?.as_bytes())?;
-    let unmet = exp.params.schedules().assumption_2b();
-    if !options.quiet && !unmet.is_empty() && exp.baseline.is_none() {
-        eprintln!("note: the schedules do not meet the paper's Assumption 2b (allowed; the convergence proof does not cover them):");
-        for u in &unmet {
-            eprintln!("  - {u}");
-        }
-    }
-    run::run_in(&exp, &dir, options)?;
-    finish(&exp, &dir, options)?;
-    Ok((exp, dir))
-}
-
-/// Create `dir` (which must not exist, or be empty, unless `force`).
-pub fn prepare_dir(dir: &Path, force: bool) -> Result<()> {
-    if dir.exists() {
-        let empty = std::fs::read_dir(dir).map(|mut d| d.next().is_none()).unwrap_or(false);
-        if !empty && !force {
-            bail!("{} exists: choose another --out, or pass --force to replace it", dir.display());
-        }
-        if !empty {
-            std::fs::remove_dir_all(dir).with_context(|| format!("removing {}", dir.display()))?;
-        }
-    }
-    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))
-}
-
-/// After a run: the plots, and where to look.
-fn finish(exp: &Experiment, dir: &Path, options: &RunOptions) -> Result<()> {
-    reproduce::plot_run(exp, dir)?;
-    if !options.quiet {
-        eprintln!("results in {}", dir.display());
-    }
-    Ok(())
 }

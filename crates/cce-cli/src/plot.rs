@@ -26,6 +26,7 @@ mod nav;
 mod sweep;
 
 pub use aggregate::{seed_band, Band};
+pub use sweep::SweepRow;
 
 use crate::curves::CurveRow;
 use anyhow::{bail, Context};
@@ -148,7 +149,7 @@ pub fn nav_trajectories(
 }
 
 /// A sweep's cells: each seed's returned E\[J\] per cell, filled when certified.
-pub fn sweep_chart(cells: &[crate::sweep::Cell], title: &str, png: &Path) -> anyhow::Result<()> {
+pub fn sweep_chart(cells: &[SweepRow], title: &str, png: &Path) -> anyhow::Result<()> {
     if cells.is_empty() {
         bail!("sweep chart: no cells to plot");
     }
@@ -178,7 +179,7 @@ enum Plot<'a> {
     Curves(&'a PanelData),
     Grid(&'a [PanelData]),
     Nav(&'a NavScene, &'a [Vec<(f64, f64)>], &'a NavLayout),
-    Sweep(&'a [crate::sweep::Cell], &'a str),
+    Sweep(&'a [SweepRow<'a>], &'a str),
 }
 
 impl Plot<'_> {

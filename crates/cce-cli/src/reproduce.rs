@@ -1,16 +1,16 @@
-//! `cce reproduce` (the paper's study: every built-in nav experiment, 5 seeds, the
-//! Figure-1 grid and a report) and the plotting of run folders (`cce plot`).
+//! `cce reproduce`: the paper's study, every built-in nav experiment, 5 seeds, the
+//! Figure-1 grid and a report (with `--figures` also the baselines and Figure 2).
 
-use crate::curves::read_curves;
-use crate::experiment::{Algorithm, Experiment, ExperimentConfig};
+use crate::builtin;
+use crate::experiment::{Algorithm, ExperimentConfig};
 use crate::files::{read_json, write_atomic};
-use crate::plot::{figure_grid, learning_curves, nav_trajectories, NavScene, Panel, Series};
-use crate::run::{RunOptions, Summary};
+use crate::plot::{learning_curves, Panel};
+use crate::plots::{panels, plot_runs};
+use crate::run::{prepare_dir, run_new, RunOptions};
+use crate::schema::Summary;
 use anyhow::{Context, Result};
 use cce_baselines::trpo::TrpoConfig;
-use cce_core::rng::{derive_seed, Purpose};
 use cce_core::StopRules;
-use cce_rl::ScenarioConfig;
 use rayon::prelude::*;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -21,10 +21,6 @@ pub const STUDY: &[&str] = &["nav-exp1", "nav-exp2", "nav-exp3", "nav-exp4", "na
 
 /// The folder of Figure 2's TRPO run on J - 100 Z.
 const FIGURE2_TRPO: &str = "nav-exp4-trpo-penalty-100";
-
-/// Trajectories drawn in a run's picture of the plane.
-const DRAWN_TRAJECTORIES: u64 = 40;
-const DRAW_STREAM: u64 = 0xD4A;
 
 /// What `cce reproduce` runs.
 #[derive(Clone, Debug)]
@@ -66,7 +62,7 @@ pub fn reproduce(study: &Study, out: &Path, force: bool, options: &RunOptions) -
     for name in STUDY {
         for &budget in &budgets {
             for &algorithm in algorithms {
-                let mut config = ExperimentConfig::builtin(name).context("built-in experiment missing")??;
+                let mut config = builtin::builtin(name).context("built-in experiment missing")??;
                 if study.quick {
                     config.seeds = Some(vec![0, 1]);
                 }
@@ -96,13 +92,13 @@ pub fn reproduce(study: &Study, out: &Path, force: bool, options: &RunOptions) -
     for (name, config, _) in &jobs {
         config.clone().check(PathBuf::from(".")).with_context(|| format!("in {name}"))?;
     }
-    crate::prepare_dir(out, force)?;
+    prepare_dir(out, force)?;
     // With the baselines, the runs go two at a time (the gradient methods use the cores
     // poorly on their own); every run's numbers are the same either way.
     let run = |(name, config, folder): &(&str, ExperimentConfig, String), options: &RunOptions| {
         let t = Instant::now();
         let (_, dir) =
-            crate::run_new(config.clone(), PathBuf::from("."), name, Some(out.join(folder)), false, options)?;
+            run_new(config.clone(), PathBuf::from("."), name, Some(out.join(folder)), false, options)?;
         Ok::<_, anyhow::Error>((dir, t.elapsed().as_secs_f64()))
     };
     let dirs: Vec<PathBuf> = if study.figures {
@@ -209,76 +205,4 @@ pub fn report(dirs: &[PathBuf], total_seconds: f64, study: &Study) -> Result<Str
     let figures = if study.figures { "`figure1.png`, `figure2.png`" } else { "`figure1.png`" };
     let _ = writeln!(text, "\nTotal wall time: {total_seconds:.1} s. Figures: {figures}.");
     Ok(text)
-}
-
-/// Group run folders by experiment into panels (one series per algorithm).
-fn panels(dirs: &[PathBuf]) -> Result<Vec<Panel>> {
-    let mut panels: Vec<Panel> = Vec::new();
-    for dir in dirs {
-        let summary: Summary = read_json(&dir.join("summary.json"))
-            .with_context(|| format!("{}: not a finished run folder", dir.display()))?;
-        let rows = read_curves(&dir.join("curves.csv"))?;
-        let series = Series { label: summary.label.clone(), rows };
-        match panels.iter_mut().find(|p| p.title == summary.experiment) {
-            Some(p) => p.series.push(series),
-            None => {
-                panels.push(Panel { title: summary.experiment, bound: summary.bound, series: vec![series] })
-            }
-        }
-    }
-    Ok(panels)
-}
-
-/// `cce plot`: the learning curves of the runs, overlaid per experiment; a grid when
-/// there are several experiments.
-pub fn plot_runs(dirs: &[PathBuf], out: &Path) -> Result<()> {
-    let panels = panels(dirs)?;
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    if let [panel] = panels.as_slice() {
-        learning_curves(panel, &out.join("curves.png"), Some(&out.join("curves.svg")))?;
-    } else {
-        figure_grid(&panels, &out.join("figure1.png"), Some(&out.join("figure1.svg")))?;
-    }
-    Ok(())
-}
-
-/// The plots of one finished run folder: its learning curves and, for nav, the plane
-/// with a few dozen trajectories of the first seed's final mean policy.
-pub fn plot_run(exp: &Experiment, dir: &Path) -> Result<()> {
-    plot_runs(&[dir.to_path_buf()], dir)?;
-    let ScenarioConfig::Nav { world, .. } = &exp.task.config().scenario else {
-        return Ok(());
-    };
-    let seed = exp.config.seeds.as_ref().and_then(|s| s.first().copied()).unwrap_or(0);
-    let file: crate::run::PolicyFile = read_json(&dir.join(format!("policy-{seed}.json")))?;
-    let mut paths = Vec::new();
-    for i in 0..DRAWN_TRAJECTORIES {
-        let start = derive_seed(seed, Purpose::User, DRAW_STREAM, i);
-        let path: Vec<(f64, f64)> = match (&file.mean, &file.gaussian) {
-            (Some(policy), _) => {
-                exp.task.trajectory(&policy.theta, start)?.states.iter().map(|s| (s.x, s.y)).collect()
-            }
-            (None, Some(gaussian)) => {
-                // A gradient baseline: its mean action, stepped through the task.
-                let policy = gaussian.build()?;
-                let mut episode = exp.task.episode(start)?;
-                let mut path = vec![(episode.state().x, episode.state().y)];
-                while !episode.is_done() {
-                    episode.step(&policy.mean(&episode.observation()))?;
-                    path.push((episode.state().x, episode.state().y));
-                }
-                path
-            }
-            (None, None) => anyhow::bail!("policy-{seed}.json holds no policy"),
-        };
-        paths.push(path);
-    }
-    let w = world.start_position;
-    let scene = NavScene {
-        goal: (world.goal.centre[0], world.goal.centre[1], world.goal.radius),
-        bad: (world.bad.centre[0], world.bad.centre[1], world.bad.radius),
-        start: [-w, w, -w, w],
-        title: format!("{}: final mean policy, seed {seed}", exp.config.name),
-    };
-    nav_trajectories(&scene, &paths, &dir.join("trajectories.png"), Some(&dir.join("trajectories.svg")))
 }

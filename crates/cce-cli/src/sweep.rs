@@ -13,7 +13,9 @@
 use crate::experiment::{Experiment, ExperimentConfig};
 use crate::files::{read_json, write_atomic};
 use crate::memory;
-use crate::run::{run_in, RunOptions, Summary};
+use crate::plot::{sweep_chart, SweepRow};
+use crate::run::{run_in, RunOptions};
+use crate::schema::Summary;
 use anyhow::{bail, Context, Result};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
@@ -223,7 +225,9 @@ pub fn sweep(s: &Sweep, out: &Path, quiet: bool) -> Result<Vec<Cell>> {
         })
         .collect::<Result<_>>()?;
     write_tables(s, out, &results)?;
-    crate::plot::sweep_chart(&results, &s.config.name, &out.join("sweep.png"))?;
+    let rows: Vec<SweepRow> =
+        results.iter().map(|c| SweepRow { values: &c.values, seeds: &c.seeds }).collect();
+    sweep_chart(&rows, &s.config.name, &out.join("sweep.png"))?;
     Ok(results)
 }
 

@@ -2,7 +2,6 @@
 //! certified and hollow when not; the row's label gives the certified count.
 
 use super::{drawing, finite_range, padded, text_style, GRID_LINE, TICKS};
-use crate::sweep::Cell;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -17,12 +16,21 @@ pub(super) fn sweep_size(cells: usize) -> (u32, u32) {
     (SWEEP_WIDTH, 2 * MARGIN + ROW * cells.max(1) as u32)
 }
 
+/// One row of the chart: a sweep cell's settings and, per seed, the returned policy's
+/// E\[J\] and whether it is certified.
+pub struct SweepRow<'a> {
+    /// The cell's values, one per axis.
+    pub values: &'a [String],
+    /// Per seed: E\[J\], certified.
+    pub seeds: &'a [(f64, bool)],
+}
+
 const CERTIFIED: RGBColor = RGBColor(31, 119, 180);
 const NOT_CERTIFIED: RGBColor = RGBColor(214, 39, 40);
 
 pub(super) fn draw_sweep<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
-    cells: &[Cell],
+    cells: &[SweepRow],
     title: &str,
 ) -> anyhow::Result<()> {
     let x = padded(finite_range(cells.iter().flat_map(|c| c.seeds.iter().map(|s| s.0))));
@@ -43,7 +51,8 @@ pub(super) fn draw_sweep<DB: DrawingBackend>(
             return String::new();
         }
         let c = &cells[cells.len() - 1 - i as usize];
-        format!("{}  ({}/{} certified)", c.values.join(", "), c.certified(), c.seeds.len())
+        let certified = c.seeds.iter().filter(|s| s.1).count();
+        format!("{}  ({certified}/{} certified)", c.values.join(", "), c.seeds.len())
     };
     chart
         .configure_mesh()
@@ -58,7 +67,7 @@ pub(super) fn draw_sweep<DB: DrawingBackend>(
         .map_err(drawing)?;
     for (row, cell) in cells.iter().enumerate() {
         let y = n - 1.0 - row as f64;
-        for &(j, certified) in &cell.seeds {
+        for &(j, certified) in cell.seeds {
             let style = if certified { CERTIFIED.filled() } else { NOT_CERTIFIED.stroke_width(2) };
             chart.draw_series(std::iter::once(Circle::new((j, y), 5, style))).map_err(drawing)?;
         }
