@@ -200,6 +200,13 @@ fn experiments_too_large_for_memory_are_refused() {
                 .replace("covariance = \"diag\"", "covariance = \"full\""),
             "init.covariance = \"full\"",
         ),
+        // A gradient baseline's batch: 10^8 trajectories x 30 steps of 300 bytes and more.
+        (
+            "cpo-batch",
+            good.replace("algorithm = \"cce\"", "algorithm = \"cpo\"")
+                + "\n[cpo]\nbatch_trajectories = 100000000\n",
+            "cpo.batch_trajectories = 100000000",
+        ),
     ];
     for (name, text, needle) in cases {
         assert_ne!(text, good, "{name}: the replacement did not apply");
