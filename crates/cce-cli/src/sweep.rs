@@ -10,9 +10,12 @@
 //! most certified seeds first, then the largest mean E\[J\]) and `sweep.png` (each
 //! seed's E\[J\] per cell, filled when certified).
 
-use crate::experiment::ExperimentConfig;
+use crate::experiment::{Experiment, ExperimentConfig};
 use crate::files::{read_json, write_atomic};
-use crate::run::{run_in, RunOptions, Summary};
+use crate::memory;
+use crate::plot::{sweep_chart, SweepRow};
+use crate::run::{run_in, RunOptions};
+use crate::schema::Summary;
 use anyhow::{bail, Context, Result};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
@@ -182,6 +185,7 @@ pub fn sweep(s: &Sweep, out: &Path, quiet: bool) -> Result<Vec<Cell>> {
         let values: Vec<String> = s.axes.iter().zip(cell).map(|(a, &i)| shown(&a.values[i])).collect();
         planned.push((name, values, exp));
     }
+    check_memory(&planned)?;
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let done = AtomicUsize::new(0);
     let total = planned.len();
@@ -193,8 +197,13 @@ pub fn sweep(s: &Sweep, out: &Path, quiet: bool) -> Result<Vec<Cell>> {
             let toml = exp.config.to_toml()?;
             let summary_path = dir.join("summary.json");
             let config_path = dir.join("config.toml");
-            if config_path.exists() && std::fs::read_to_string(&config_path)? != toml {
-                bail!("{}: run with other settings; choose another --out", dir.display());
+            if config_path.exists() {
+                // The same experiment, whatever the layout of its text.
+                let text = std::fs::read_to_string(&config_path)
+                    .with_context(|| format!("reading {}", config_path.display()))?;
+                if crate::experiment::parse(&text).ok().as_ref() != Some(&exp.config) {
+                    bail!("{}: run with other settings; choose another --out", dir.display());
+                }
             }
             if !summary_path.exists() {
                 std::fs::create_dir_all(&dir)?;
@@ -216,8 +225,27 @@ pub fn sweep(s: &Sweep, out: &Path, quiet: bool) -> Result<Vec<Cell>> {
         })
         .collect::<Result<_>>()?;
     write_tables(s, out, &results)?;
-    crate::plot::sweep_chart(&results, &s.config.name, &out.join("sweep.png"))?;
+    let rows: Vec<SweepRow> =
+        results.iter().map(|c| SweepRow { values: &c.values, seeds: &c.seeds }).collect();
+    sweep_chart(&rows, &s.config.name, &out.join("sweep.png"))?;
     Ok(results)
+}
+
+/// The cells run side by side, one per thread at most: the largest that may run at
+/// once must fit in memory together (each fits alone: `ExperimentConfig::check`).
+fn check_memory(planned: &[(String, Vec<String>, Experiment)]) -> Result<()> {
+    let threads = rayon::current_num_threads();
+    let mut parts: Vec<memory::Part> = planned
+        .iter()
+        .map(|(name, _, exp)| memory::Part {
+            what: format!("cell {name}"),
+            keys: vec![format!("running {} cells at once (--threads)", threads.min(planned.len()))],
+            bytes: memory::estimate(&exp.memory_shape(), threads).total(),
+        })
+        .collect();
+    parts.sort_by(|a, b| b.bytes.total_cmp(&a.bytes));
+    parts.truncate(threads);
+    memory::check(&memory::Estimate { dim: 0.0, parts }, memory::Limit::here())
 }
 
 fn summarise(name: &str, values: Vec<String>, summary: &Summary) -> Cell {
