@@ -13,7 +13,7 @@ use cce_core::{certify, CandidateReturns, Certificate};
 use cce_rl::{ScenarioConfig, Task};
 
 /// Stream index (`a` of `Purpose::User`) of the certification start states.
-const CERTIFY_STREAM: u64 = 0xCE27;
+const CERTIFY_STREAM: u64 = cce_core::streams::CERTIFICATION;
 
 /// The seed of a run seed's certification trajectories.
 pub fn certification_seed(seed: u64) -> u64 {

@@ -19,6 +19,7 @@ use anyhow::{bail, Context, Result};
 use cce_baselines::rollout::rollout;
 use cce_baselines::{AlgorithmConfig, GaussianMlp, IterationReport, RunSpec};
 use cce_core::rng::{derive_seed, Purpose};
+use cce_core::streams;
 use cce_core::StopReason;
 use cce_rl::Task;
 use indicatif::ProgressBar;
@@ -86,8 +87,10 @@ pub fn returns(env: &Task, policy: &GaussianMlp, seed: u64, n: usize) -> Result<
     let results: Vec<(f64, f64)> = (0..n as u64)
         .into_par_iter()
         .map(|i| {
-            let t = rollout(env, derive_seed(seed, Purpose::User, 0xB45E, i), |o| policy.mean(o))
-                .map_err(anyhow::Error::from_boxed)?;
+            let t = rollout(env, derive_seed(seed, Purpose::User, streams::BASELINE_EPISODE, i), |o| {
+                policy.mean(o)
+            })
+            .map_err(anyhow::Error::from_boxed)?;
             Ok((t.objective(), t.cost()))
         })
         .collect::<Result<_>>()?;
@@ -115,7 +118,13 @@ pub fn run_seed(
     let initial_policy =
         GaussianMlp::from_mean_params(sizes.clone(), &theta0, log_std).map_err(anyhow::Error::new)?;
     let eval_n = exp.config.eval.trajectories;
-    let initial = estimate(&env, &initial_policy, d, derive_seed(seed, Purpose::User, 0xB45F, 0), eval_n)?;
+    let initial = estimate(
+        &env,
+        &initial_policy,
+        d,
+        derive_seed(seed, Purpose::User, streams::BASELINE_ESTIMATE, 0),
+        eval_n,
+    )?;
     let spec = RunSpec {
         seed,
         budget_trajectories: budget(exp, config)?,
@@ -156,8 +165,13 @@ pub fn run_seed(
     };
     let result = config.train(&env, &spec, &mut observer).with_context(|| format!("{name}, seed {seed}"))?;
     let last = rows.last().context("the budget allowed no iteration")?.clone();
-    let final_evaluation =
-        estimate(&env, &result.policy, d, derive_seed(seed, Purpose::User, 0xB45F, 1), eval_n)?;
+    let final_evaluation = estimate(
+        &env,
+        &result.policy,
+        d,
+        derive_seed(seed, Purpose::User, streams::BASELINE_ESTIMATE, 1),
+        eval_n,
+    )?;
     let certify = &exp.config.certify;
     let certificate = crate::certify::gaussian(
         exp,

@@ -25,7 +25,7 @@ const FIGURE2_TRPO: &str = "nav-exp4-trpo-penalty-100";
 
 /// Trajectories drawn in a run's picture of the plane.
 const DRAWN_TRAJECTORIES: u64 = 40;
-const DRAW_STREAM: u64 = 0xD4A;
+const DRAW_STREAM: u64 = cce_core::streams::DRAWN_TRAJECTORIES;
 
 /// What `cce reproduce` runs.
 #[derive(Clone, Debug)]

@@ -31,8 +31,8 @@ use std::io::IsTerminal;
 use std::path::Path;
 
 /// Stream indices (`a` of `Purpose::User`) of the CLI's own randomness.
-const INIT_STREAM: u64 = 0xC110;
-const FINAL_EVAL_STREAM: u64 = 0xC112;
+const INIT_STREAM: u64 = cce_core::streams::CLI_INIT;
+const FINAL_EVAL_STREAM: u64 = cce_core::streams::FINAL_EVALUATION;
 
 /// How a run behaves, beyond the experiment.
 #[derive(Clone, Debug, Default)]

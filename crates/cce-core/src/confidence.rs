@@ -275,7 +275,7 @@ mod tests {
     ) -> f64 {
         let held = (0..reps)
             .filter(|&r| {
-                let mut rng = stream(2018, Purpose::User, 0xC0FE, r);
+                let mut rng = stream(2018, Purpose::User, crate::streams::COVERAGE_TEST, r);
                 let z: Vec<f64> = (0..n).map(|_| draw(&mut rng)).collect();
                 upper_bound(&z, support, 0.05).unwrap().0 >= truth
             })

@@ -17,7 +17,8 @@
 //! - [`optimizer`]: [`Cce`], the ask/tell state machine; [`CceConfig`] (plain data)
 //!   checked into [`CceParams`]; its [`CceState`] serializes for checkpoints.
 //! - [`run`]: the [`Executor`] that drives a [`Cce`] on a [`Problem`], with
-//!   [`StopRules`] and [`Observer`]s; [`rng`]: the named random streams.
+//!   [`StopRules`] and [`Observer`]s; [`rng`]: the named random streams;
+//!   [`streams`]: the table of their `Purpose::User` indices.
 //! - [`confidence`]: upper confidence bounds on a cost's mean (Clopper-Pearson,
 //!   empirical Bernstein); [`mod@certify`]: which candidate a run returns, with a
 //!   statement "feasible with confidence 1 - delta" (Bonferroni over candidates).
@@ -57,6 +58,7 @@ pub mod rng;
 pub mod run;
 pub mod schedule;
 pub mod stop;
+pub mod streams;
 pub mod testfns;
 
 pub use certify::{certify, CandidateReport, CandidateReturns, Certificate, CertifyConfig, CertifyError};

@@ -6,6 +6,7 @@
 
 use cce_core::rng::derive_seed;
 use cce_core::rng::Purpose;
+use cce_core::streams;
 use cce_core::{Cce, DiagGaussian, Evaluation, Executor, Problem};
 use cce_rl::{defaults, Task, TaskConfig};
 use std::time::Instant;
@@ -14,7 +15,7 @@ type Error = Box<dyn std::error::Error + Send + Sync>;
 
 /// Mean J, mean Z and the standard error of Z of a policy on K = 200 fresh trajectories.
 fn assess(task: &Task, theta: &[f64], seed: u64) -> Result<(f64, f64, f64), Error> {
-    let r = task.returns(theta, derive_seed(seed, Purpose::User, 77, 0), 200)?;
+    let r = task.returns(theta, derive_seed(seed, Purpose::User, streams::TABLE_ASSESSMENT, 0), 200)?;
     let n = r.z.len() as f64;
     let mean = |v: &[f64]| v.iter().sum::<f64>() / n;
     let (j, z) = (mean(&r.j), mean(&r.z));

@@ -5,6 +5,7 @@
 
 use crate::task::{Task, TaskError};
 use cce_core::rng::{derive_seed, Purpose};
+use cce_core::streams;
 use cce_core::{
     BoxError, Cce, CceConfig, CceError, DiagGaussian, DistributionError, EliteWeights, Problem, StopRules,
 };
@@ -79,7 +80,7 @@ pub fn feasible_initial_policy(task: &Task, seed: u64) -> Result<Vec<f64>, PreRu
     let d = nav_cce();
     let params = d.cce.check(&[task.bound()])?;
     let theta0 = task.architecture().init(seed);
-    let pre_seed = derive_seed(seed, Purpose::User, 0xFEA5, 0);
+    let pre_seed = derive_seed(seed, Purpose::User, streams::PRE_RUN, 0);
     let mut cce = Cce::new(params, DiagGaussian::isotropic(theta0, d.initial_std)?, pre_seed);
     let budget = PRE_RUN_ITERATIONS;
     for l in 1..=budget {
@@ -108,7 +109,11 @@ pub fn feasible_initial_policy(task: &Task, seed: u64) -> Result<Vec<f64>, PreRu
 pub fn infeasible_initial_policy(task: &Task, seed: u64) -> Result<(Vec<f64>, f64, f64), PreRunError> {
     for k in 0..100u64 {
         let theta = task.architecture().init(seed + 1000 * k);
-        let check = task.returns(&theta, derive_seed(seed, Purpose::User, 0x1AF, k), CHECK_TRAJECTORIES)?;
+        let check = task.returns(
+            &theta,
+            derive_seed(seed, Purpose::User, streams::INFEASIBLE_CHECK, k),
+            CHECK_TRAJECTORIES,
+        )?;
         let n = CHECK_TRAJECTORIES as f64;
         let (j, h) = (check.j.iter().sum::<f64>() / n, check.z.iter().sum::<f64>() / n);
         if h > task.bound() {

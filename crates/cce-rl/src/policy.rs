@@ -15,7 +15,7 @@ use cce_core::rng::{stream, Purpose};
 use serde::{Deserialize, Serialize};
 
 /// Stream index (`b` of `Purpose::User`) of policy initialisation.
-const INIT_STREAM: u64 = 0x1417;
+const INIT_STREAM: u64 = cce_core::streams::POLICY_INIT;
 
 /// A policy's shape, as a config or a saved file gives it.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]

@@ -29,7 +29,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// Stream index (`a` of `Purpose::User`) of the start states of an evaluation.
-pub const START_STREAM: u64 = 0x5747;
+pub const START_STREAM: u64 = cce_core::streams::START_STATES;
 
 /// The scenario of a task.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
