@@ -7,7 +7,7 @@
 //! episodes are not counted, as for CCE's mean evaluations).
 
 use crate::policy::{GaussianMlp, PolicyError};
-use crate::rollout::{evaluate, sample_batch, Estimate, Trajectory};
+use crate::rollout::{evaluate, sample_batch, Means, Trajectory};
 use crate::EpisodicEnv;
 use cce_core::rng::{stream, Purpose};
 use serde::Serialize;
@@ -103,12 +103,12 @@ pub struct IterationReport {
     /// Batch trajectories simulated so far.
     pub trajectories: u64,
     /// E\[J\], H of the current policy with sampled actions, on fresh start states.
-    pub sampled: Estimate,
+    pub sampled: Means,
     /// E\[J\], H of the current policy's mean action, on the same start states.
-    pub mean: Estimate,
+    pub mean: Means,
     /// E\[J\], H over this iteration's batch (the data of the update); none at
     /// iteration 0.
-    pub batch: Option<Estimate>,
+    pub batch: Option<Means>,
     /// The update's diagnostics (zeros at iteration 0).
     pub step: StepInfo,
     /// The current policy's largest action standard deviation, max_j exp(log_std_j).
@@ -227,7 +227,7 @@ where
         trajectories += batch_size;
         let (next, step) = update(&policy, &batch, iteration);
         policy = next;
-        report(&policy, iteration, trajectories, Some(Estimate::of(&batch)), step)?;
+        report(&policy, iteration, trajectories, Some(Means::of(&batch)), step)?;
     }
     Ok(TrainResult { policy, history })
 }

@@ -20,6 +20,7 @@ use crate::policy::GaussianMlp;
 use crate::returns::{discounted_returns, gae};
 use crate::{EnvError, Episode, EpisodicEnv};
 use cce_core::rng::{derive_seed, stream, Purpose};
+use cce_core::Estimate;
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -58,22 +59,23 @@ impl Trajectory {
     }
 }
 
-/// Monte-Carlo estimates of E\[J\] and H = E\[Z\].
+/// Monte-Carlo means of E\[J\] and H = E\[Z\] (the point estimates of
+/// [`cce_core::Estimate`], without their standard errors).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct Estimate {
+pub struct Means {
     /// Mean trajectory objective E\[J\].
     pub objective: f64,
     /// Mean trajectory cost H = E\[Z\].
     pub cost: f64,
 }
 
-impl Estimate {
+impl Means {
     /// The means over `trajectories` (0 for an empty slice).
     pub fn of(trajectories: &[Trajectory]) -> Self {
-        let n = trajectories.len().max(1) as f64;
+        let mean = |values: Vec<f64>| if values.is_empty() { 0.0 } else { Estimate::of(&values).mean };
         Self {
-            objective: trajectories.iter().map(Trajectory::objective).sum::<f64>() / n,
-            cost: trajectories.iter().map(Trajectory::cost).sum::<f64>() / n,
+            objective: mean(trajectories.iter().map(Trajectory::objective).collect()),
+            cost: mean(trajectories.iter().map(Trajectory::cost).collect()),
         }
     }
 }
@@ -137,7 +139,7 @@ pub fn evaluate<E: EpisodicEnv>(
     seed: u64,
     iteration: u64,
     episodes: usize,
-) -> Result<(Estimate, Estimate), EnvError> {
+) -> Result<(Means, Means), EnvError> {
     let pairs: Vec<(Trajectory, Trajectory)> = (0..episodes as u64)
         .into_par_iter()
         .map(|i| {
@@ -149,7 +151,7 @@ pub fn evaluate<E: EpisodicEnv>(
         })
         .collect::<Result<_, EnvError>>()?;
     let (sampled, mean): (Vec<_>, Vec<_>) = pairs.into_iter().unzip();
-    Ok((Estimate::of(&sampled), Estimate::of(&mean)))
+    Ok((Means::of(&sampled), Means::of(&mean)))
 }
 
 /// GAE(gamma, lambda) advantages of the per-step `signals` (rewards, costs, or a

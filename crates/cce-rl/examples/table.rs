@@ -16,11 +16,8 @@ type Error = Box<dyn std::error::Error + Send + Sync>;
 /// Mean J, mean Z and the standard error of Z of a policy on K = 200 fresh trajectories.
 fn assess(task: &Task, theta: &[f64], seed: u64) -> Result<(f64, f64, f64), Error> {
     let r = task.returns(theta, derive_seed(seed, Purpose::User, streams::TABLE_ASSESSMENT, 0), 200)?;
-    let n = r.z.len() as f64;
-    let mean = |v: &[f64]| v.iter().sum::<f64>() / n;
-    let (j, z) = (mean(&r.j), mean(&r.z));
-    let se = (r.z.iter().map(|x| (x - z) * (x - z)).sum::<f64>() / (n - 1.0) / n).sqrt();
-    Ok((j, z, se))
+    let (j, z) = r.estimates();
+    Ok((j.mean, z.mean, z.se))
 }
 
 fn main() -> Result<(), Error> {

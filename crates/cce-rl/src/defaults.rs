@@ -94,8 +94,7 @@ pub fn feasible_initial_policy(task: &Task, seed: u64) -> Result<Vec<f64>, PreRu
             derive_seed(pre_seed, Purpose::MeanEvaluation, l, 0),
             CHECK_TRAJECTORIES,
         )?;
-        let h = check.z.iter().sum::<f64>() / CHECK_TRAJECTORIES as f64;
-        if h <= task.bound() {
+        if check.estimates().1.mean <= task.bound() {
             return Ok(cce.mean().to_vec());
         }
     }
@@ -114,8 +113,8 @@ pub fn infeasible_initial_policy(task: &Task, seed: u64) -> Result<(Vec<f64>, f6
             derive_seed(seed, Purpose::User, streams::INFEASIBLE_CHECK, k),
             CHECK_TRAJECTORIES,
         )?;
-        let n = CHECK_TRAJECTORIES as f64;
-        let (j, h) = (check.j.iter().sum::<f64>() / n, check.z.iter().sum::<f64>() / n);
+        let (j, h) = check.estimates();
+        let (j, h) = (j.mean, h.mean);
         if h > task.bound() {
             return Ok((theta, j, h));
         }

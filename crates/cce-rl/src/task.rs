@@ -22,8 +22,8 @@ use crate::reference::{rollout, Trajectory};
 use cce_core::rng::{stream, Purpose};
 use cce_core::testfns::ConstrainedLqr;
 use cce_core::{
-    certify, BoxError, CandidateReturns, Certificate, CertifyConfig, CertifyError, Evaluation, Population,
-    Problem, Support,
+    certify, BoxError, CandidateReturns, Certificate, CertifyConfig, CertifyError, Estimate, Evaluation,
+    Population, Problem, Support,
 };
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -228,6 +228,13 @@ pub struct PolicyReturns {
     pub j: Vec<f64>,
     /// Z(tau_j).
     pub z: Vec<f64>,
+}
+
+impl PolicyReturns {
+    /// E\[J\] and H = E\[Z\], each a mean with its standard error ([`Estimate::of`]).
+    pub fn estimates(&self) -> (Estimate, Estimate) {
+        (Estimate::of(&self.j), Estimate::of(&self.z))
+    }
 }
 
 impl Task {

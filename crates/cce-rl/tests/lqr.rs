@@ -4,13 +4,6 @@ use cce_core::testfns::ConstrainedLqr;
 use cce_core::Problem;
 use cce_rl::{Task, TaskConfig};
 
-fn mean_se(v: &[f64]) -> (f64, f64) {
-    let n = v.len() as f64;
-    let m = v.iter().sum::<f64>() / n;
-    let var = v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1.0);
-    (m, (var / n).sqrt())
-}
-
 #[test]
 fn monte_carlo_g_and_h_agree_with_the_closed_forms() {
     let task = Task::new(&TaskConfig::lqr_sampled()).unwrap();
@@ -18,8 +11,8 @@ fn monte_carlo_g_and_h_agree_with_the_closed_forms() {
     for (i, k) in [[-1.5, -2.5], [0.0, 0.0], [-5.0, -6.0], [-10.0, -10.0]].into_iter().enumerate() {
         let (g, h) = lqr.closed_form(k);
         let r = task.returns(&k, 40 + i as u64, 20_000).unwrap();
-        let (gm, gse) = mean_se(&r.j);
-        let (hm, hse) = mean_se(&r.z);
+        let (g_hat, h_hat) = r.estimates();
+        let ((gm, gse), (hm, hse)) = ((g_hat.mean, g_hat.se), (h_hat.mean, h_hat.se));
         assert!((gm - g).abs() < 4.0 * gse, "K = {k:?}: G {gm} +- {gse} vs {g}");
         assert!((hm - h).abs() < 4.0 * hse.max(1e-12), "K = {k:?}: H {hm} +- {hse} vs {h}");
     }
