@@ -32,12 +32,14 @@ use crate::nav::{NavConfig, State};
 
 mod accumulate;
 mod approx;
+mod backends;
 mod mlp;
 use accumulate::Accumulators;
+use approx::{activate, cos_sin_with, Arith, Lane};
 #[cfg(target_arch = "x86_64")]
-use approx::Fused;
-use approx::{activate, cos_sin_with, Arith, Lane, Plain};
-pub use approx::{cos_sin_small, tanh_approx, tanh_lanes_fast};
+use backends::Fused;
+use backends::Plain;
+pub use backends::{cos_sin_small, tanh_approx, tanh_lanes_fast};
 use mlp::{Net, V8};
 
 /// The widest lane group.

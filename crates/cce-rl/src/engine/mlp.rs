@@ -321,7 +321,7 @@ fn tile_unrolled<A: Arith, const B: usize, const N: usize>(
 
 #[cfg(test)]
 mod tests {
-    use super::super::approx::{Fused, Plain};
+    use super::super::backends::{Fused, Plain};
     use super::*;
     use cce_core::rng::{stream, Purpose};
     use rand_distr::{Distribution, Uniform};
