@@ -14,7 +14,7 @@
 //! Functionals accumulate in f64. Figures, and what bounds them: `docs/performance.md`.
 //!
 //! Differences from the f64 [`crate::reference`] rollout, all bounded by tests:
-//! - tanh is a rational approximation ([`tanh_approx`], |error| < 1e-6);
+//! - tanh is a rational approximation (`tanh_approx`, |error| < 1e-6);
 //! - the heading is kept as a unit vector (cos psi, sin psi) and rotated each step by
 //!   (cos w, sin w) from Taylor polynomials (|w| <= pi/2, halving w when w_max > pi/2),
 //!   and the direction of G in the robot frame is (dx c + dy s, dy c - dx s) / |d|
@@ -39,6 +39,7 @@ use approx::{activate, cos_sin_with, Arith, Lane};
 #[cfg(target_arch = "x86_64")]
 use backends::Fused;
 use backends::Plain;
+#[cfg(any(test, feature = "testing"))]
 pub use backends::{cos_sin_small, tanh_approx, tanh_lanes_fast};
 use mlp::{Net, V8};
 
@@ -128,7 +129,9 @@ pub fn nav_returns_batch(
     nav_returns_on(model, policies, out, scratch, false);
 }
 
-/// [`nav_returns`] on the portable kernel whatever the CPU (for tests and comparisons).
+/// [`nav_returns`] on the portable kernel whatever the CPU (for tests and comparisons:
+/// feature `testing`).
+#[cfg(any(test, feature = "testing"))]
 pub fn nav_returns_portable(model: &NavModel, theta: &[f64], starts: &[State], out: &mut Vec<Returns>) {
     nav_returns_on(model, &[(theta, starts)], out, &mut Scratch::default(), true);
 }

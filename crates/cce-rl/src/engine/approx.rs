@@ -40,6 +40,7 @@ pub(super) const TANH_P: [f32; 4] = [0.999_999_6, 0.129_497_33, 2.977_649e-3, 1.
 pub(super) const TANH_Q: [f32; 4] = [0.462_829_1, 2.392_242e-2, 2.425_366_4e-4, 2.560_653_7e-7];
 
 /// The approximation of tanh(x) with `A`'s multiply-add: x P(x^2) / Q(x^2).
+#[cfg(any(test, feature = "testing"))]
 #[inline(always)]
 pub(super) fn tanh_with<A: Arith>(x: f32) -> f32 {
     let (p, q) = tanh_parts::<A>(x);

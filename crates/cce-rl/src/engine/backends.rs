@@ -3,7 +3,10 @@
 //! layers' tanh pass in `asm!`), both computing the maths of `approx.rs` in the same
 //! order; and the public entry points to the approximations, with tested error bounds.
 
-use super::approx::{activate, cos_sin_with, tanh_with, Arith, Lane, TANH_CLAMP, TANH_P, TANH_Q};
+use super::approx::{activate, Arith, Lane, TANH_CLAMP, TANH_P, TANH_Q};
+#[cfg(any(test, feature = "testing"))]
+use super::approx::{cos_sin_with, tanh_with};
+#[cfg(any(test, feature = "testing"))]
 use super::has_avx2_fma;
 
 /// `vhaddps` of two vectors: pairwise sums, interleaved per 128-bit half.
@@ -197,6 +200,8 @@ impl Arith for Plain {
 
 /// tanh(x) by a [7/8] rational approximation on [-7.6, 7.6] (clamped outside);
 /// |tanh_approx(x) - tanh(x)| < 1e-6 for every x (tested over a dense grid).
+/// Test-only (feature `testing`).
+#[cfg(any(test, feature = "testing"))]
 #[inline(always)]
 pub fn tanh_approx(x: f32) -> f32 {
     tanh_with::<Plain>(x)
@@ -204,12 +209,16 @@ pub fn tanh_approx(x: f32) -> f32 {
 
 /// (cos w, sin w) for |w| <= pi/2 by Taylor polynomials to degree 12 / 11
 /// (|error| < 1e-7 in exact arithmetic).
+/// Test-only (feature `testing`).
+#[cfg(any(test, feature = "testing"))]
 #[inline(always)]
 pub fn cos_sin_small(w: f32) -> (f32, f32) {
     cos_sin_with::<Plain>(w)
 }
 
 /// tanh of every lane, as the AVX2 kernel computes it (fused multiply-adds).
+/// Test-only (feature `testing`).
+#[cfg(any(test, feature = "testing"))]
 pub fn tanh_lanes_fast(x: &[f32; 16]) -> [f32; 16] {
     #[cfg(target_arch = "x86_64")]
     {
@@ -221,7 +230,7 @@ pub fn tanh_lanes_fast(x: &[f32; 16]) -> [f32; 16] {
     activate::<Plain, 16>(*x, true)
 }
 
-#[cfg(target_arch = "x86_64")]
+#[cfg(all(target_arch = "x86_64", any(test, feature = "testing")))]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn tanh_lanes_avx2(x: &[f32; 16]) -> [f32; 16] {
     activate::<Fused, 16>(*x, true)
