@@ -18,7 +18,7 @@ use std::borrow::Cow;
 
 /// Stream index (`a` of `Purpose::User`) of the estimates of the initial, final and best
 /// policies.
-const FINAL_EVAL_STREAM: u64 = 0xC112;
+const FINAL_EVAL_STREAM: u64 = cce_core::streams::FINAL_EVALUATION;
 
 /// Run (or continue, from `current`) one CCE seed: its distribution is `make(mean,
 /// std)` of the initial policy; the curve rows are recorded, the progress bar moved

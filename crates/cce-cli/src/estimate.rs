@@ -47,7 +47,10 @@ pub fn gaussian_returns(
     let results: Vec<(f64, f64)> = (0..n as u64)
         .into_par_iter()
         .map(|i| {
-            let t = rollout(env, derive_seed(seed, Purpose::User, 0xB45E, i), |o| policy.mean(o))
+            let t =
+                rollout(env, derive_seed(seed, Purpose::User, cce_core::streams::BASELINE_EPISODE, i), |o| {
+                    policy.mean(o)
+                })
                 .map_err(anyhow::Error::from_boxed)?;
             Ok((t.objective(), t.cost()))
         })

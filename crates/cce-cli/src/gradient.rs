@@ -37,8 +37,13 @@ pub fn run_seed(exp: &Experiment, config: &AlgorithmConfig, seed: u64, quiet: bo
     let initial_policy =
         GaussianMlp::from_mean_params(sizes.clone(), &theta0, log_std).map_err(anyhow::Error::new)?;
     let eval_n = exp.config.eval.trajectories;
-    let initial =
-        gaussian_estimate(&env, &initial_policy, d, derive_seed(seed, Purpose::User, 0xB45F, 0), eval_n)?;
+    let initial = gaussian_estimate(
+        &env,
+        &initial_policy,
+        d,
+        derive_seed(seed, Purpose::User, cce_core::streams::BASELINE_ESTIMATE, 0),
+        eval_n,
+    )?;
     let spec = RunSpec {
         seed,
         budget_trajectories: exp.baseline_budget(config)?,
@@ -80,8 +85,13 @@ pub fn run_seed(exp: &Experiment, config: &AlgorithmConfig, seed: u64, quiet: bo
     let result = config.train(&env, &spec, &mut observer).with_context(|| format!("{name}, seed {seed}"))?;
     progress.finish_and_clear();
     let last = rows.last().context("the budget allowed no iteration")?.clone();
-    let final_evaluation =
-        gaussian_estimate(&env, &result.policy, d, derive_seed(seed, Purpose::User, 0xB45F, 1), eval_n)?;
+    let final_evaluation = gaussian_estimate(
+        &env,
+        &result.policy,
+        d,
+        derive_seed(seed, Purpose::User, cce_core::streams::BASELINE_ESTIMATE, 1),
+        eval_n,
+    )?;
     let certify = &exp.config.certify;
     let certificate = crate::certify::gaussian(
         exp,

@@ -7,7 +7,7 @@ use anyhow::{bail, Context, Result};
 use cce_core::rng::{derive_seed, Purpose};
 
 /// Stream index (`a` of `Purpose::User`) of random initial policies.
-const INIT_STREAM: u64 = 0xC110;
+const INIT_STREAM: u64 = cce_core::streams::CLI_INIT;
 
 /// The initial distribution's mean for a seed.
 pub fn initial_policy(exp: &Experiment, seed: u64) -> Result<Vec<f64>> {

@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 
 /// Trajectories drawn in a run's picture of the plane.
 const DRAWN_TRAJECTORIES: u64 = 40;
-const DRAW_STREAM: u64 = 0xD4A;
+const DRAW_STREAM: u64 = cce_core::streams::DRAWN_TRAJECTORIES;
 
 /// Group run folders by experiment into panels (one series per algorithm).
 pub fn panels(dirs: &[PathBuf]) -> Result<Vec<Panel>> {
