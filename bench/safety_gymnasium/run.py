@@ -237,11 +237,13 @@ def main(argv=None):
     ap.add_argument("--steps", type=float, default=1e7, help="learning steps per task and seed")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--ray", action="store_true", help="evaluate on Ray (cce.ray.RayEvaluator)")
-    ap.add_argument("--population", type=int, default=40, help="CCE's n")
-    ap.add_argument("--rho", type=float, default=0.25)
-    ap.add_argument("--alpha", type=float, default=0.5)
+    # The settings of the pilot on seed 100 (README.md): sep_cma with CMA-ES's suggested
+    # rho = 0.5, alpha = 1 did better than the paper's update on 2 of 3 tasks.
+    ap.add_argument("--population", type=int, default=20, help="CCE's n")
+    ap.add_argument("--rho", type=float, default=0.5)
+    ap.add_argument("--alpha", type=float, default=1.0)
     ap.add_argument("--std", type=float, default=0.5, help="initial standard deviation")
-    ap.add_argument("--covariance", default="diag")
+    ap.add_argument("--covariance", default="sep_cma")
     ap.add_argument("--variance-floor", type=float, default=1e-4)
     ap.add_argument("--episodes", type=int, default=1, help="M, episodes per sample")
     ap.add_argument("--archive", type=int, default=2)
