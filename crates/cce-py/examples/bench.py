@@ -10,7 +10,10 @@
    (cce.envs.evaluate, 1000 policies x 10 trajectories x 30 steps, best of 5), in
    env-steps/s, to set beside `cce bench rollout` of the CLI.
 
-    python crates/cce-py/examples/bench.py [--no-ray] [--no-rust]
+    python crates/cce-py/examples/bench.py [--no-ray] [--no-rust] [--quick]
+
+`--quick` runs every measurement on tiny sizes (CI checks that the script works; its
+figures then mean nothing).
 """
 
 import argparse
@@ -61,10 +64,13 @@ def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--no-ray", action="store_true")
     parser.add_argument("--no-rust", action="store_true")
+    parser.add_argument("--quick", action="store_true", help="tiny sizes, to check that the script runs")
     args = parser.parse_args()
+    # (round trips diag, full; policies; episodes; batched policies; best of)
+    repeats, full_repeats, n, episodes, batched, best_of = (2, 1, 8, 2, 20, 1) if args.quick else (200, 5, 100, 5, 1000, 5)
     out = {
-        "python_diag_ms": round_trip_ms("diag", 200),
-        "python_full_ms": round_trip_ms("full", 5),
+        "python_diag_ms": round_trip_ms("diag", repeats),
+        "python_full_ms": round_trip_ms("full", full_repeats),
     }
     if not args.no_rust:
         manifest = CRATE / "examples" / "golden" / "Cargo.toml"
@@ -73,8 +79,7 @@ def main():
         out.update({f"rust_{k}": v for k, v in json.loads(rust.stdout).items()})
 
     policy = cce.MlpPolicy.for_env(make_env(), hidden=(30, 30))
-    thetas = np.random.default_rng(0).normal(scale=0.3, size=(100, policy.num_params))
-    episodes = 5
+    thetas = np.random.default_rng(0).normal(scale=0.3, size=(n, policy.num_params))
     for workers in (1, 2):
         with cce.Evaluator(make_env, policy, episodes=episodes, num_workers=workers) as ev:
             out[f"local_{workers}_episodes_per_s"] = throughput(ev, thetas, episodes)
@@ -88,19 +93,19 @@ def main():
         out["ray_2_episodes_per_s"] = throughput(ev, thetas, episodes)
         ray.shutdown()
     nav = cce.MlpPolicy([4, 30, 30, 2])  # outputs in [-1, 1] are nav's actions
-    nav_thetas = np.random.default_rng(0).normal(scale=0.2, size=(100, nav.num_params))
+    nav_thetas = np.random.default_rng(0).normal(scale=0.2, size=(n, nav.num_params))
     with cce.Evaluator(cce.envs.Nav, nav, episodes=episodes) as ev:
         out["nav_gym_1_episodes_per_s"] = throughput(ev, nav_thetas, episodes)
 
     task = cce.envs.task(1, trajectories=10)
-    thetas = np.random.default_rng(0).normal(scale=0.2, size=(1000, task.dim))
+    thetas = np.random.default_rng(0).normal(scale=0.2, size=(batched, task.dim))
     task.evaluate(thetas[:10], 0, 1)
     best = float("inf")
-    for r in range(5):
+    for r in range(best_of):
         started = time.perf_counter()
         cce.envs.evaluate(1, thetas, trajectories=10, seed=0, iteration=r + 1)
         best = min(best, time.perf_counter() - started)
-    out["nav_batched_env_steps_per_s"] = 1000 * 10 * task.horizon / best
+    out["nav_batched_env_steps_per_s"] = batched * 10 * task.horizon / best
     out["cpus"] = os.cpu_count()
     print(json.dumps({k: round(v, 3) if isinstance(v, float) else v for k, v in out.items()}, indent=1))
 
