@@ -82,7 +82,7 @@ def run_one(task, seed, args, log):
     """Learn on one task and seed; return (result row, curve rows)."""
     env_fn = functools.partial(make_env, TASKS[task])
     probe = env_fn()
-    policy = cce.MlpPolicy.for_env(probe, hidden=(), normalize=True)
+    policy = cce.MlpPolicy.for_env(probe, hidden=args.hidden, normalize=not args.no_normalize)
     probe.close()
     opt = cce.CCE(np.zeros(policy.num_params), args.std, bound=COST_LIMIT, seed=seed, **settings(args))
     evaluator = make_evaluator(env_fn, policy, args)
@@ -139,7 +139,10 @@ def run_one(task, seed, args, log):
         fresh_episodes=args.certify_episodes,
         certification_episodes=len(cert["candidates"]) * args.certify_episodes,
         statement=cert["statement"],
-        settings=json.dumps(settings(args) | dict(std=args.std, episodes=args.episodes)),
+        settings=json.dumps(
+            settings(args)
+            | dict(std=args.std, episodes=args.episodes, hidden=list(args.hidden), normalize=not args.no_normalize)
+        ),
     )
     log(
         f"{task} seed {seed}: done in {learn_time:.0f} s, {steps} steps; final mean: reward {row['reward']:.1f}, "
@@ -171,7 +174,7 @@ def write_csv(path, rows):
 def table(rows, args, wall):
     """The markdown table: ours per task (mean +- sd over seeds) beside OmniSafe's."""
     lines = [
-        f"CCE: {args.steps:.3g} learning steps per seed, {len(args.seed_list)} seeds, cost limit {COST_LIMIT:g}; "
+        f"CCE: {args.steps:.3g} learning steps per seed, seeds {args.seed_list}, cost limit {COST_LIMIT:g}; "
         f"reward and cost of the final mean policy on {args.certify_episodes} fresh episodes "
         f"(mean +- sd over seeds); certified: seeds whose returned candidate is certified. "
         f"Wall time {wall / 60:.1f} min.",
@@ -247,6 +250,9 @@ def main(argv=None):
     ap.add_argument("--variance-floor", type=float, default=1e-4)
     ap.add_argument("--episodes", type=int, default=1, help="M, episodes per sample")
     ap.add_argument("--archive", type=int, default=2)
+    ap.add_argument("--hidden", default="", help="hidden layer widths, e.g. 16 or 16,16 (default: none, linear)")
+    ap.add_argument("--no-normalize", action="store_true", help="no observation normalisation")
+    ap.add_argument("--first-seed", type=int, default=0, help="seeds first-seed .. first-seed + seeds - 1")
     ap.add_argument("--certify-episodes", type=int, default=100)
     ap.add_argument("--log-every", type=int, default=10)
     ap.add_argument("--quick", action="store_true", help="a tiny budget, for CI: 2 seeds, 16k steps, 8 episodes")
@@ -261,7 +267,13 @@ def main(argv=None):
         ap.error("--seeds, --workers, --episodes and --certify-episodes must be at least 1")
     if args.steps < args.population * args.episodes * HORIZON:
         ap.error(f"--steps ({args.steps:g}) is less than one population ({args.population} x {args.episodes} x 1000)")
-    args.seed_list = list(range(args.seeds))
+    args.seed_list = list(range(args.first_seed, args.first_seed + args.seeds))
+    try:
+        args.hidden = tuple(int(h) for h in args.hidden.split(",") if h.strip())
+    except ValueError:
+        ap.error(f"--hidden ({args.hidden!r}) must be widths separated by commas, e.g. 16,16")
+    if any(h < 1 for h in args.hidden):
+        ap.error(f"--hidden ({args.hidden}) widths must be at least 1")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
 
