@@ -185,3 +185,17 @@ def test_a_saved_policy_acts_the_same_after_loading(tmp_path):
     # and the normalizer matters: without it the actions differ
     plain = cce.MlpPolicy.for_env(pendulum(), hidden=()).bind(opt.mean)
     assert any(not np.array_equal(plain(o), a(o)) for o in obs)
+
+
+def test_a_normalizing_run_certifies_only_its_final_mean():
+    policy, opt, _ = normalizing_run(1)
+    assert len(opt.archive) > 0  # there is an archive, and it is left out
+    with cce.Evaluator(pendulum, policy, episodes=1) as ev:
+        c = cce.certify_run(opt, ev, trajectories=5, cost_support=("interval", 0.0, 200.0))
+    assert [x["label"] for x in c["candidates"]] == ["mean"]
+    np.testing.assert_array_equal(c["theta"], opt.mean)
+    # without normalisation the archive is still certified beside the mean
+    plain = cce.MlpPolicy.for_env(pendulum(), hidden=())
+    with cce.Evaluator(pendulum, plain, episodes=1) as ev:
+        c = cce.certify_run(opt, ev, trajectories=5, cost_support=("interval", 0.0, 200.0))
+    assert len(c["candidates"]) == 1 + len(opt.archive)

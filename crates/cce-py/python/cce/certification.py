@@ -104,12 +104,18 @@ def certify_run(
     """Certify a finished CCE run: its final mean and its archive (`opt.archive`),
     against `bound` (default: the optimizer's single bound), on `trajectories` fresh
     episodes from `certification_seed(opt.seed)`. Labels: "mean", "archive 1", ...
-    See `certify_policies` for the rest and the result."""
+
+    With a normalizing policy (`MlpPolicy(normalize=True)`) only the final mean is a
+    candidate: an archived sample was evaluated under the observation statistics of
+    its iteration, which have moved since, so under today's statistics it is another
+    policy (on SafetyHalfCheetahVelocity after 1e7 steps, an archived sample gave a
+    reward of 22.5 on fresh episodes where the final mean gave 1523). See `certify_policies` for the rest and the result."""
     if bound is None:
         if len(opt.bounds) != 1:
             raise ValueError(f"certification covers one constraint, the optimizer has {len(opt.bounds)}")
         bound = opt.bounds[0]
-    archive = opt.archive
+    normalizing = getattr(getattr(getattr(evaluator, "spec", None), "policy", None), "normalizer", None) is not None
+    archive = [] if normalizing else opt.archive
     thetas = np.stack([opt.mean] + [b["theta"] for b in archive])
     labels = ["mean"] + [f"archive {k + 1} (iteration {b['iteration']})" for k, b in enumerate(archive)]
     return certify_policies(
