@@ -52,8 +52,8 @@ fn optimum(lqr: &ConstrainedLqr) -> ([f64; 2], f64) {
 }
 
 /// The baselines' configs on the LQR: linear policy without bias, gamma 1, d = 10.
-fn baseline(name: &str, bound: f64) -> Result<AlgorithmConfig, Error> {
-    let config = match name {
+fn baseline(name: &str) -> Result<AlgorithmConfig, Error> {
+    Ok(match name {
         "trpo_penalty" => AlgorithmConfig::Trpo(TrpoConfig {
             hidden: vec![],
             output_bias: false,
@@ -74,8 +74,7 @@ fn baseline(name: &str, bound: f64) -> Result<AlgorithmConfig, Error> {
             ..PpoLagrangianConfig::default()
         }),
         other => return Err(format!("unknown algorithm {other}").into()),
-    };
-    Ok(config.with_bound(bound))
+    })
 }
 
 /// The returned gain K of one algorithm, seed and budget, and the trajectories used.
@@ -89,9 +88,13 @@ fn returned_gain(task: &Task, name: &str, seed: u64, budget: u64) -> Result<([f6
         let run = Executor::new(task, cce, StopRules::iterations(iterations))?.run()?;
         return Ok(([run.mean()[0], run.mean()[1]], iterations * per_iteration));
     }
-    let spec =
-        RunSpec { seed, budget_trajectories: budget, initial_params: Some(vec![K0[0], K0[1], 0.0, 0.0]) };
-    let result = baseline(name, task.bound())?.train(task, &spec, &mut |_: &IterationReport| {})?;
+    let spec = RunSpec {
+        seed,
+        bound: task.bound(),
+        budget_trajectories: budget,
+        initial_params: Some(vec![K0[0], K0[1], 0.0, 0.0]),
+    };
+    let result = baseline(name)?.train(task, &spec, &mut |_: &IterationReport| {})?;
     let p = result.policy.params();
     Ok(([p[0], p[1]], result.last().trajectories))
 }

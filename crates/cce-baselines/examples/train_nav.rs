@@ -25,10 +25,9 @@ fn main() -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
         "cpo" => AlgorithmConfig::Cpo(CpoConfig::default()),
         "ppo_lagrangian" => AlgorithmConfig::PpoLagrangian(PpoLagrangianConfig::default()),
         other => return Err(format!("unknown algorithm {other}").into()),
-    }
-    .with_bound(d);
+    };
     let env = task;
-    let spec = RunSpec { seed, budget_trajectories: budget, initial_params: None };
+    let spec = RunSpec { seed, bound: d, budget_trajectories: budget, initial_params: None };
     println!("iteration,trajectories,J_sampled,H_sampled,J_mean,H_mean,kl,multiplier,case,seconds");
     let mut print = |r: &IterationReport| {
         println!(

@@ -14,9 +14,9 @@ use serde::{Deserialize, Serialize};
 pub enum AlgorithmConfig {
     /// TRPO on J, or on J - c Z ([`TrpoConfig::penalty`]).
     Trpo(TrpoConfig),
-    /// CPO with the constraint E\[Z\] <= [`CpoConfig::bound`].
+    /// CPO with the constraint E\[Z\] <= d ([`RunSpec::bound`]).
     Cpo(CpoConfig),
-    /// PPO-Lagrangian with the constraint E\[Z\] <= [`PpoLagrangianConfig::bound`].
+    /// PPO-Lagrangian with the constraint E\[Z\] <= d ([`RunSpec::bound`]).
     PpoLagrangian(PpoLagrangianConfig),
 }
 
@@ -27,16 +27,6 @@ impl AlgorithmConfig {
             Self::Trpo(_) => "trpo",
             Self::Cpo(_) => "cpo",
             Self::PpoLagrangian(_) => "ppo_lagrangian",
-        }
-    }
-
-    /// The same config with the constraint bound d set where the algorithm uses it
-    /// (CPO, PPO-Lagrangian); TRPO never sees d.
-    pub fn with_bound(self, d: f64) -> Self {
-        match self {
-            Self::Trpo(c) => Self::Trpo(c),
-            Self::Cpo(c) => Self::Cpo(CpoConfig { bound: d, ..c }),
-            Self::PpoLagrangian(c) => Self::PpoLagrangian(PpoLagrangianConfig { bound: d, ..c }),
         }
     }
 
@@ -63,10 +53,9 @@ mod tests {
     fn parses_tagged_configs_with_defaults_and_rejects_unknown_fields() {
         let c: AlgorithmConfig = serde_json::from_str(r#"{"cpo": {"max_kl": 0.02}}"#).unwrap();
         assert_eq!(c, AlgorithmConfig::Cpo(CpoConfig { max_kl: 0.02, ..CpoConfig::default() }));
-        assert_eq!(c.clone().with_bound(-0.5).name(), "cpo");
-        assert!(matches!(c.with_bound(-0.5), AlgorithmConfig::Cpo(CpoConfig { bound: -0.5, .. })));
+        assert_eq!(c.name(), "cpo");
         let t: AlgorithmConfig = serde_json::from_str(r#"{"trpo": {"penalty": 100}}"#).unwrap();
-        assert_eq!(t.clone().with_bound(3.0), t);
+        assert_eq!(t, AlgorithmConfig::Trpo(TrpoConfig { penalty: 100.0, ..TrpoConfig::default() }));
         let err = serde_json::from_str::<AlgorithmConfig>(r#"{"ppo_lagrangian": {"lr": 1}}"#).unwrap_err();
         assert!(err.to_string().contains("unknown field `lr`"), "{err}");
     }
@@ -95,7 +84,6 @@ mod tests {
         }
         type C = CpoConfig;
         let cpo: Vec<(&str, C)> = vec![
-            ("bound", C { bound: f64::INFINITY, ..C::default() }),
             ("gamma", C { gamma: 1.5, ..C::default() }),
             ("gae_lambda", C { gae_lambda: -0.5, ..C::default() }),
             ("cost_gamma", C { cost_gamma: 0.0, ..C::default() }),
@@ -108,11 +96,13 @@ mod tests {
             ("batch_trajectories", C { batch_trajectories: 0, ..C::default() }),
         ];
         for (field, c) in cpo {
-            assert!(c.check(&env).unwrap_err().to_string().starts_with(&format!("{field} (")), "{field}");
+            assert!(
+                c.check(&env, 0.0).unwrap_err().to_string().starts_with(&format!("{field} (")),
+                "{field}"
+            );
         }
         type P = PpoLagrangianConfig;
         let ppo: Vec<(&str, P)> = vec![
-            ("bound", P { bound: f64::NAN, ..P::default() }),
             ("gamma", P { gamma: -1.0, ..P::default() }),
             ("gae_lambda", P { gae_lambda: 1.1, ..P::default() }),
             ("cost_gamma", P { cost_gamma: 2.0, ..P::default() }),
@@ -127,10 +117,18 @@ mod tests {
             ("eval_episodes", P { eval_episodes: 0, ..P::default() }),
         ];
         for (field, c) in ppo {
-            assert!(c.check(&env).unwrap_err().to_string().starts_with(&format!("{field} (")), "{field}");
+            assert!(
+                c.check(&env, 0.0).unwrap_err().to_string().starts_with(&format!("{field} (")),
+                "{field}"
+            );
         }
-        assert!(TrpoConfig::default().check(&env).is_ok() && CpoConfig::default().check(&env).is_ok());
-        assert!(PpoLagrangianConfig::default().check(&env).is_ok());
+        // d comes from the task, not the config, and is checked with it.
+        let err = C::default().check(&env, f64::INFINITY).unwrap_err().to_string();
+        assert!(err.starts_with("bound ("), "{err}");
+        let err = P::default().check(&env, f64::NAN).unwrap_err().to_string();
+        assert!(err.starts_with("bound ("), "{err}");
+        assert!(TrpoConfig::default().check(&env).is_ok() && CpoConfig::default().check(&env, 0.0).is_ok());
+        assert!(PpoLagrangianConfig::default().check(&env, 0.0).is_ok());
     }
 
     #[test]
@@ -138,12 +136,13 @@ mod tests {
         let env = crate::toy::DoubleIntegrator { horizon: 5 };
         let err = TrpoConfig { max_kl: -1.0, ..TrpoConfig::default() }.check(&env).unwrap_err();
         assert_eq!(err.to_string(), "max_kl (-1) must be positive and finite");
-        let err = CpoConfig { backtrack_ratio: 1.0, ..CpoConfig::default() }.check(&env).unwrap_err();
+        let err = CpoConfig { backtrack_ratio: 1.0, ..CpoConfig::default() }.check(&env, 0.0).unwrap_err();
         assert_eq!(err.to_string(), "backtrack_ratio (1) must lie in (0, 1)");
-        let err =
-            PpoLagrangianConfig { minibatches: 0, ..PpoLagrangianConfig::default() }.check(&env).unwrap_err();
+        let err = PpoLagrangianConfig { minibatches: 0, ..PpoLagrangianConfig::default() }
+            .check(&env, 0.0)
+            .unwrap_err();
         assert_eq!(err.to_string(), "minibatches (0) must be positive");
-        let err = CpoConfig { hidden: vec![3, 0], ..CpoConfig::default() }.check(&env).unwrap_err();
+        let err = CpoConfig { hidden: vec![3, 0], ..CpoConfig::default() }.check(&env, 0.0).unwrap_err();
         assert_eq!(err.to_string(), "hidden ([3, 0]) must hold positive layer sizes");
     }
 }

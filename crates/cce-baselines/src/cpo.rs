@@ -68,8 +68,6 @@ pub struct CpoConfig {
     pub batch_trajectories: usize,
     /// Fresh start states of each iteration's evaluation. Default 10.
     pub eval_episodes: usize,
-    /// d, the bound on H = E\[Z\]. Default 0; experiment files set it (`docs/nav.md`).
-    pub bound: f64,
     /// Discount gamma of the reward advantages, in (0, 1]. Default 0.99.
     pub gamma: f64,
     /// GAE lambda of the reward advantages, in [0, 1]. Default 0.97.
@@ -100,7 +98,6 @@ impl Default for CpoConfig {
             output_bias: true,
             batch_trajectories: 50,
             eval_episodes: 10,
-            bound: 0.0,
             gamma: 0.99,
             gae_lambda: 0.97,
             cost_gamma: 1.0,
@@ -119,13 +116,15 @@ impl Default for CpoConfig {
 pub struct CpoParams {
     config: CpoConfig,
     lp: LoopParams,
+    /// d, the bound on H = E\[Z\] (the task's).
+    bound: f64,
 }
 
 impl CpoConfig {
-    /// Validates the config for `env`.
-    pub fn check<E: EpisodicEnv>(&self, env: &E) -> Result<CpoParams, TrainError> {
+    /// Validates the config for `env` and the task's bound `d` on H = E\[Z\].
+    pub fn check<E: EpisodicEnv>(&self, env: &E, d: f64) -> Result<CpoParams, TrainError> {
         let c = self;
-        require(c.bound.is_finite(), "bound", c.bound, "be finite")?;
+        require(d.is_finite(), "bound", d, "be finite")?;
         require(c.gamma > 0.0 && c.gamma <= 1.0, "gamma", c.gamma, "lie in (0, 1]")?;
         require((0.0..=1.0).contains(&c.gae_lambda), "gae_lambda", c.gae_lambda, "lie in [0, 1]")?;
         require(c.cost_gamma > 0.0 && c.cost_gamma <= 1.0, "cost_gamma", c.cost_gamma, "lie in (0, 1]")?;
@@ -145,7 +144,7 @@ impl CpoConfig {
             c.batch_trajectories,
             c.eval_episodes,
         )?;
-        Ok(CpoParams { config: c.clone(), lp })
+        Ok(CpoParams { config: c.clone(), lp, bound: d })
     }
 }
 
@@ -239,7 +238,7 @@ pub fn train<E: EpisodicEnv>(
     spec: &RunSpec,
     observer: &mut dyn Observer,
 ) -> Result<TrainResult, TrainError> {
-    let params = config.check(env)?;
+    let params = config.check(env, spec.bound)?;
     let (mut reward_baseline, mut cost_baseline) = (LinearBaseline::new(), LinearBaseline::new());
     driver::run(env, spec, &params.lp, observer, |policy, batch, _| {
         update(&params, &mut reward_baseline, &mut cost_baseline, policy, batch)
@@ -274,7 +273,7 @@ pub fn update(
     let g = surrogate_grad_at(&forward, &act, &adv, n);
     let b = surrogate_grad_at(&forward, &act, &cadv, n);
     let h_hat = batch.iter().map(Trajectory::cost).sum::<f64>() / n as f64;
-    let c = h_hat - cfg.bound;
+    let c = h_hat - params.bound;
 
     // --- v = F^-1 g, w = F^-1 b by conjugate gradient; q, r, s ---
     let fisher = forward.fisher();
@@ -432,10 +431,10 @@ mod tests {
     /// bound `bound`: the first iteration's step report and whether the policy moved.
     fn one_update_with_zero_cost(bound: f64) -> (StepInfo, bool) {
         let env = crate::toy::LinearBandit { target: vec![1.0, 1.0], cost_weights: vec![0.0, 0.0] };
-        let config = CpoConfig { hidden: vec![], batch_trajectories: 20, bound, ..CpoConfig::default() };
+        let config = CpoConfig { hidden: vec![], batch_trajectories: 20, ..CpoConfig::default() };
         // A linear policy on the constant observation 1: W (2), b (2), log std (2).
         let start = vec![0.0; 6];
-        let spec = RunSpec { seed: 3, budget_trajectories: 20, initial_params: Some(start.clone()) };
+        let spec = RunSpec { seed: 3, bound, budget_trajectories: 20, initial_params: Some(start.clone()) };
         let result = train(&env, &config, &spec, &mut |_: &crate::driver::IterationReport| {})
             .expect("the bandit run");
         assert_eq!(result.history.len(), 2, "one update");

@@ -74,6 +74,9 @@ pub(crate) fn is_true(b: &bool) -> bool {
 pub struct RunSpec {
     /// The master seed of every random stream.
     pub seed: u64,
+    /// d, the bound on H = E\[Z\] the constrained algorithms aim at (CPO,
+    /// PPO-Lagrangian); it comes from the task, and TRPO ignores it.
+    pub bound: f64,
     /// Stop once another batch would exceed this many simulated batch trajectories.
     pub budget_trajectories: u64,
     /// Start from these flat policy parameters (layout in [`crate::policy`]) instead

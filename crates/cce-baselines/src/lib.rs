@@ -20,7 +20,7 @@
 //! - [`driver`]: the loop they share, [`RunSpec`] in, [`IterationReport`]s to an
 //!   [`Observer`], [`TrainResult`] out.
 //!
-//! Data flows: `*Config::check(env)` -> `train(env, config, spec, observer)`: per
+//! Data flows: `*Config::check(env)` (CPO, PPO-Lagrangian: `check(env, d)`, d from [`RunSpec::bound`]) -> `train(env, config, spec, observer)`: per
 //! iteration [`rollout::sample_batch`] -> the algorithm's `update` (advantages,
 //! gradients, step) -> [`rollout::evaluate`] on fresh start states -> report.
 //!
@@ -33,8 +33,8 @@
 //! # fn main() -> Result<(), Box<dyn std::error::Error>> {
 //! // max E[-|a - (1, 1)|^2] subject to E[a0 + 0.5 a1] <= 0.5: optimum mean (0.2, 0.6).
 //! let env = LinearBandit { target: vec![1.0, 1.0], cost_weights: vec![1.0, 0.5] };
-//! let config = CpoConfig { hidden: vec![], bound: 0.5, batch_trajectories: 100, ..CpoConfig::default() };
-//! let spec = RunSpec { seed: 1, budget_trajectories: 5_000, initial_params: None };
+//! let config = CpoConfig { hidden: vec![], batch_trajectories: 100, ..CpoConfig::default() };
+//! let spec = RunSpec { seed: 1, bound: 0.5, budget_trajectories: 5_000, initial_params: None };
 //! let result = cpo::train(&env, &config, &spec, &mut |r: &IterationReport| {
 //!     println!("{} trajectories: E[J] {:.3}, H {:.3}", r.trajectories, r.mean.objective, r.mean.cost);
 //! })?;

@@ -45,8 +45,6 @@ pub struct PpoLagrangianConfig {
     pub batch_trajectories: usize,
     /// Fresh start states of each iteration's evaluation. Default 10.
     pub eval_episodes: usize,
-    /// d, the bound on H = E\[Z\]. Default 0; experiment files set it (`docs/nav.md`).
-    pub bound: f64,
     /// Discount gamma of the reward advantages, in (0, 1]. Default 0.99.
     pub gamma: f64,
     /// GAE lambda of the reward advantages, in [0, 1]. Default 0.95.
@@ -79,7 +77,6 @@ impl Default for PpoLagrangianConfig {
             output_bias: true,
             batch_trajectories: 50,
             eval_episodes: 10,
-            bound: 0.0,
             gamma: 0.99,
             gae_lambda: 0.95,
             cost_gamma: 1.0,
@@ -100,14 +97,16 @@ impl Default for PpoLagrangianConfig {
 pub struct PpoLagrangianParams {
     config: PpoLagrangianConfig,
     lp: LoopParams,
+    /// d, the bound on H = E\[Z\] (the task's).
+    bound: f64,
 }
 
 impl PpoLagrangianConfig {
-    /// Validates the config for `env`.
-    pub fn check<E: EpisodicEnv>(&self, env: &E) -> Result<PpoLagrangianParams, TrainError> {
+    /// Validates the config for `env` and the task's bound `d` on H = E\[Z\].
+    pub fn check<E: EpisodicEnv>(&self, env: &E, d: f64) -> Result<PpoLagrangianParams, TrainError> {
         let c = self;
+        require(d.is_finite(), "bound", d, "be finite")?;
         let unit = |x: f64| (0.0..=1.0).contains(&x);
-        require(c.bound.is_finite(), "bound", c.bound, "be finite")?;
         require(c.gamma > 0.0 && c.gamma <= 1.0, "gamma", c.gamma, "lie in (0, 1]")?;
         require(unit(c.gae_lambda), "gae_lambda", c.gae_lambda, "lie in [0, 1]")?;
         require(c.cost_gamma > 0.0 && c.cost_gamma <= 1.0, "cost_gamma", c.cost_gamma, "lie in (0, 1]")?;
@@ -128,7 +127,7 @@ impl PpoLagrangianConfig {
             c.batch_trajectories,
             c.eval_episodes,
         )?;
-        Ok(PpoLagrangianParams { config: c.clone(), lp })
+        Ok(PpoLagrangianParams { config: c.clone(), lp, bound: d })
     }
 }
 
@@ -149,7 +148,7 @@ pub fn train<E: EpisodicEnv>(
     spec: &RunSpec,
     observer: &mut dyn Observer,
 ) -> Result<TrainResult, TrainError> {
-    let params = config.check(env)?;
+    let params = config.check(env, spec.bound)?;
     let n_params = crate::policy::param_count(&params.lp.sizes);
     let mut state = PpoLagrangianState {
         lambda: config.lambda_init,
@@ -177,7 +176,7 @@ pub fn update(
 
     // --- 1. Multiplier: lambda <- max(0, lambda + lr (H_hat - d)) ---
     let h_hat = batch.iter().map(Trajectory::cost).sum::<f64>() / batch.len() as f64;
-    state.lambda = update_multiplier(state.lambda, cfg.lambda_lr, h_hat, cfg.bound);
+    state.lambda = update_multiplier(state.lambda, cfg.lambda_lr, h_hat, params.bound);
     let lambda = state.lambda;
 
     // --- 2. Advantages: A = (A^r - lambda A^c) / (1 + lambda) ---

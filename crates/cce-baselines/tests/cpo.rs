@@ -19,11 +19,10 @@ fn run(initial_params: Option<Vec<f64>>, seed: u64) -> (Vec<IterationReport>, Ve
         hidden: vec![],
         init_log_std: -0.5,
         batch_trajectories: 100,
-        bound: 0.5,
         max_kl: 0.02,
         ..CpoConfig::default()
     };
-    let spec = RunSpec { seed, budget_trajectories: 100 * 150, initial_params };
+    let spec = RunSpec { seed, bound: 0.5, budget_trajectories: 100 * 150, initial_params };
     let result = cpo::train(&env, &config, &spec, &mut |_: &IterationReport| {}).unwrap();
     // Linear policy on the constant observation 1: mean = W + b (layout W, b, log std).
     let p = result.policy.params();

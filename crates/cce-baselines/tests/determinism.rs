@@ -10,7 +10,7 @@ use cce_baselines::trpo::TrpoConfig;
 
 fn run(algorithm: &AlgorithmConfig, seed: u64) -> (Vec<IterationReport>, Vec<f64>) {
     let env = DoubleIntegrator { horizon: 20 };
-    let spec = RunSpec { seed, budget_trajectories: 10 * 8, initial_params: None };
+    let spec = RunSpec { seed, bound: 5.0, budget_trajectories: 10 * 8, initial_params: None };
     let result = algorithm.train(&env, &spec, &mut |_: &IterationReport| {}).unwrap();
     let history = result.history.into_iter().map(|r| IterationReport { wall_seconds: 0.0, ..r }).collect();
     (history, result.policy.params().to_vec())
@@ -24,16 +24,10 @@ fn reproducible_across_thread_counts() {
             batch_trajectories: 10,
             ..TrpoConfig::default()
         }),
-        AlgorithmConfig::Cpo(CpoConfig {
-            hidden: vec![8],
-            batch_trajectories: 10,
-            bound: 5.0,
-            ..CpoConfig::default()
-        }),
+        AlgorithmConfig::Cpo(CpoConfig { hidden: vec![8], batch_trajectories: 10, ..CpoConfig::default() }),
         AlgorithmConfig::PpoLagrangian(PpoLagrangianConfig {
             hidden: vec![8],
             batch_trajectories: 10,
-            bound: 5.0,
             ..PpoLagrangianConfig::default()
         }),
     ];

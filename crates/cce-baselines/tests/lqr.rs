@@ -38,17 +38,15 @@ fn cpo_gets_within_5_percent_of_the_constrained_optimum() {
     let lqr = ConstrainedLqr::default();
     let g_star = g_star(&lqr);
     assert!((g_star - 0.51385).abs() < 1e-3, "the grid's G* {g_star}");
-    let config = CpoConfig {
-        hidden: vec![],
-        output_bias: false,
-        gamma: 1.0,
-        bound: task.bound(),
-        ..CpoConfig::default()
-    };
+    let config = CpoConfig { hidden: vec![], output_bias: false, gamma: 1.0, ..CpoConfig::default() };
     let mut good = 0;
     for seed in 0..5 {
-        let spec =
-            RunSpec { seed, budget_trajectories: 30_000, initial_params: Some(vec![-10.0, -10.0, 0.0, 0.0]) };
+        let spec = RunSpec {
+            seed,
+            bound: task.bound(),
+            budget_trajectories: 30_000,
+            initial_params: Some(vec![-10.0, -10.0, 0.0, 0.0]),
+        };
         let result = cce_baselines::cpo::train(&task, &config, &spec, &mut |_: &IterationReport| {}).unwrap();
         let p = result.policy.params();
         assert_eq!(p[2], 0.0, "the output bias is held at 0");

@@ -10,9 +10,8 @@ use cce_rl::{Task, TaskConfig};
 
 fn train(algorithm: AlgorithmConfig, budget: u64) -> TrainResult {
     let task = Task::new(&TaskConfig::nav_experiment(1).unwrap()).unwrap();
-    let algorithm = algorithm.with_bound(task.bound());
+    let spec = RunSpec { seed: 7, bound: task.bound(), budget_trajectories: budget, initial_params: None };
     let env = task;
-    let spec = RunSpec { seed: 7, budget_trajectories: budget, initial_params: None };
     let result = algorithm.train(&env, &spec, &mut |_: &IterationReport| {}).unwrap();
     let (first, last) = (&result.history[0], result.last());
     eprintln!("{}: {:?} -> {:?} (sampled {:?})", algorithm.name(), first.mean, last.mean, last.sampled);

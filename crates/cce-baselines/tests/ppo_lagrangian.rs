@@ -13,10 +13,9 @@ fn improves_the_objective_on_the_double_integrator() {
         init_log_std: -0.5,
         batch_trajectories: 20,
         learning_rate: 0.01,
-        bound: 1e9, // never binding: plain PPO
         ..PpoLagrangianConfig::default()
     };
-    let spec = RunSpec { seed: 3, budget_trajectories: 20 * 40, initial_params: None };
+    let spec = RunSpec { seed: 3, bound: 1e9, budget_trajectories: 20 * 40, initial_params: None };
     let result = ppo_lagrangian::train(&env, &config, &spec, &mut |_: &IterationReport| {}).unwrap();
     let (first, last) = (&result.history[0], result.last());
     eprintln!("initial {:?} final {:?}", first.mean, last.mean);
@@ -36,12 +35,11 @@ fn the_multiplier_drives_the_cost_to_the_bound() {
         init_log_std: -0.5,
         batch_trajectories: 100,
         learning_rate: 0.001,
-        bound: 0.5,
         lambda_lr: 0.5,
         ..PpoLagrangianConfig::default()
     };
     for seed in [5, 6] {
-        let spec = RunSpec { seed, budget_trajectories: 100 * 200, initial_params: None };
+        let spec = RunSpec { seed, bound: 0.5, budget_trajectories: 100 * 200, initial_params: None };
         let result = ppo_lagrangian::train(&env, &config, &spec, &mut |_: &IterationReport| {}).unwrap();
         let tail = &result.history[result.history.len() - 100..];
         let h = tail.iter().map(|r| r.mean.cost).sum::<f64>() / 100.0;

@@ -17,7 +17,7 @@ fn config() -> TrpoConfig {
 
 fn run(seed: u64) -> (Vec<IterationReport>, Vec<f64>) {
     let env = DoubleIntegrator { horizon: 30 };
-    let spec = RunSpec { seed, budget_trajectories: 20 * 40, initial_params: None };
+    let spec = RunSpec { seed, bound: 0.0, budget_trajectories: 20 * 40, initial_params: None };
     let result = trpo::train(&env, &config(), &spec, &mut |_: &IterationReport| {}).unwrap();
     (result.history, result.policy.params().to_vec())
 }
@@ -47,7 +47,7 @@ fn penalised_objective_reaches_its_known_optimum() {
     let want = [t[0] - c * w[0] / 2.0, t[1] - c * w[1] / 2.0];
     let env = LinearBandit { target: t.to_vec(), cost_weights: w.to_vec() };
     let config = TrpoConfig { penalty: c, batch_trajectories: 100, max_kl: 0.02, ..config() };
-    let spec = RunSpec { seed: 4, budget_trajectories: 100 * 100, initial_params: None };
+    let spec = RunSpec { seed: 4, bound: 0.0, budget_trajectories: 100 * 100, initial_params: None };
     let result = trpo::train(&env, &config, &spec, &mut |_: &IterationReport| {}).unwrap();
     let p = result.policy.params(); // layout W (2 x 1), b, log std: mean = W + b
     let mu = [p[0] + p[2], p[1] + p[3]];

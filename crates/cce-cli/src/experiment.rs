@@ -172,7 +172,8 @@ pub struct Experiment {
     pub task: Task,
     /// CCE's checked parameters (also used for CCE-style initial policies).
     pub params: CceParams,
-    /// For a gradient baseline: its config, with d from the task.
+    /// For a gradient baseline: its config (its d is the task's, given at run time:
+    /// [`Experiment::baseline_bound`]).
     pub baseline: Option<AlgorithmConfig>,
     /// The folder relative paths in the config are relative to.
     pub base: PathBuf,
@@ -199,6 +200,11 @@ pub fn baseline_settings(config: &AlgorithmConfig) -> (usize, f64, Vec<usize>) {
 }
 
 impl Experiment {
+    /// The bound d a gradient baseline constrains H to: the task's d - margin, as CCE's.
+    pub fn baseline_bound(&self) -> f64 {
+        self.task.learning_bound()
+    }
+
     /// The trajectory budget of a gradient baseline's run: `[stop] max_trajectories`, or
     /// `max_iterations` x the batch size.
     pub fn baseline_budget(&self, config: &AlgorithmConfig) -> Result<u64> {
@@ -324,8 +330,7 @@ impl ExperimentConfig {
             Algorithm::PpoLagrangian => {
                 Some(AlgorithmConfig::PpoLagrangian(self.ppo_lagrangian.clone().unwrap_or_default()))
             }
-        }
-        .map(|b| b.with_bound(task.learning_bound()));
+        };
         let exp = Experiment { config: self, task, params, base, baseline };
         memory::check(&memory::estimate(&exp.memory_shape(), rayon::current_num_threads()), limit)?;
         if let Some(b) = &exp.baseline {
@@ -333,8 +338,8 @@ impl ExperimentConfig {
             let env = exp.baseline_env(b)?;
             let checked = match b {
                 AlgorithmConfig::Trpo(c) => c.check(&env).map(drop),
-                AlgorithmConfig::Cpo(c) => c.check(&env).map(drop),
-                AlgorithmConfig::PpoLagrangian(c) => c.check(&env).map(drop),
+                AlgorithmConfig::Cpo(c) => c.check(&env, exp.baseline_bound()).map(drop),
+                AlgorithmConfig::PpoLagrangian(c) => c.check(&env, exp.baseline_bound()).map(drop),
             };
             checked.with_context(|| format!("[{section}]"))?;
             exp.baseline_budget(b)?;
@@ -351,6 +356,46 @@ impl ExperimentConfig {
 }
 
 /// Parse an experiment's TOML text; errors name the key and the value.
+///
+/// Deprecated: run folders written before d lived only in `[task]` may hold a `bound`
+/// key in `[cpo]` or `[ppo_lagrangian]`. The task's d always overrode it, so it is
+/// dropped here and the folder resumes as before.
 pub fn parse(text: &str) -> Result<ExperimentConfig> {
-    toml::from_str(text).map_err(|e| anyhow::anyhow!("{}", e.to_string().trim_end()))
+    let error = |e: toml::de::Error| anyhow::anyhow!("{}", e.to_string().trim_end());
+    match without_legacy_bounds(text) {
+        Some(text) => toml::from_str(&text).map_err(error),
+        None => toml::from_str(text).map_err(error),
+    }
+}
+
+/// `text` without the deprecated `bound` keys of `[cpo]` and `[ppo_lagrangian]`; None
+/// if it has none (or is not TOML: then the caller reports the error).
+fn without_legacy_bounds(text: &str) -> Option<String> {
+    let mut table: toml::Table = toml::from_str(text).ok()?;
+    let mut found = false;
+    for section in [Algorithm::Cpo.name(), Algorithm::PpoLagrangian.name()] {
+        if let Some(toml::Value::Table(t)) = table.get_mut(section) {
+            found |= t.remove("bound").is_some();
+        }
+    }
+    found.then(|| crate::toml_text::to_text(&table))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn old_run_folders_with_a_baseline_bound_still_parse() {
+        let text = crate::builtin::BUILTIN[0].2.replace("algorithm = \"cce\"", "algorithm = \"cpo\"");
+        let text = format!("{text}\n[cpo]\nmax_kl = 0.02\n");
+        let new = parse(&text).unwrap();
+        let old = parse(&text.replace("max_kl = 0.02", "bound = 0.0\nmax_kl = 0.02")).unwrap();
+        assert_eq!(old, new);
+        assert_eq!(new.cpo, Some(CpoConfig { max_kl: 0.02, ..CpoConfig::default() }));
+        let old = parse(&format!("{}\n[ppo_lagrangian]\nbound = -0.5\n", crate::builtin::BUILTIN[0].2));
+        assert_eq!(old.unwrap().ppo_lagrangian, Some(PpoLagrangianConfig::default()));
+        // Other unknown keys are still refused.
+        assert!(parse(&text.replace("max_kl = 0.02", "bond = 0.0")).is_err());
+    }
 }

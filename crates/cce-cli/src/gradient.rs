@@ -46,6 +46,7 @@ pub fn run_seed(exp: &Experiment, config: &AlgorithmConfig, seed: u64, quiet: bo
     )?;
     let spec = RunSpec {
         seed,
+        bound: exp.baseline_bound(),
         budget_trajectories: exp.baseline_budget(config)?,
         initial_params: Some(initial_policy.params().to_vec()),
     };
