@@ -1,4 +1,5 @@
-//! One entry point for the CLI: an externally tagged enum of the algorithms' configs
+//! One entry point for the CLI: [`Algorithm`], the algorithm choice and the one table
+//! of its names, and an externally tagged enum of the baselines' configs
 //! (`{"cpo": {...}}`, in TOML a `[cpo]` table), dispatching to their `train`.
 
 use crate::cpo::{self, CpoConfig};
@@ -7,6 +8,59 @@ use crate::ppo_lagrangian::{self, PpoLagrangianConfig};
 use crate::trpo::{self, TrpoConfig};
 use crate::EpisodicEnv;
 use serde::{Deserialize, Serialize};
+
+/// Which algorithm runs: CCE or one of the gradient baselines. Its names (serde's,
+/// [`Algorithm::name`], [`std::str::FromStr`]) are those of experiment files, folder
+/// names and the baselines' config sections.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Algorithm {
+    /// Constrained Cross-Entropy (the `[cce]` section).
+    #[default]
+    Cce,
+    /// TRPO on J, or J - c Z with a fixed penalty (the `[trpo]` section).
+    Trpo,
+    /// CPO (the `[cpo]` section).
+    Cpo,
+    /// PPO-Lagrangian (the `[ppo_lagrangian]` section).
+    PpoLagrangian,
+}
+
+impl Algorithm {
+    /// Every algorithm, CCE first.
+    pub const ALL: [Algorithm; 4] =
+        [Algorithm::Cce, Algorithm::Trpo, Algorithm::Cpo, Algorithm::PpoLagrangian];
+
+    /// The name used in experiment files, file and folder names: `cce`, `trpo`, `cpo`,
+    /// `ppo_lagrangian`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Algorithm::Cce => "cce",
+            Algorithm::Trpo => "trpo",
+            Algorithm::Cpo => "cpo",
+            Algorithm::PpoLagrangian => "ppo_lagrangian",
+        }
+    }
+}
+
+impl std::fmt::Display for Algorithm {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// An algorithm name that is none of [`Algorithm::ALL`]'s.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("unknown algorithm {0:?} (cce, trpo, cpo or ppo_lagrangian)")]
+pub struct UnknownAlgorithm(pub String);
+
+impl std::str::FromStr for Algorithm {
+    type Err = UnknownAlgorithm;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Algorithm::ALL.into_iter().find(|a| a.name() == s).ok_or_else(|| UnknownAlgorithm(s.to_string()))
+    }
+}
 
 /// A gradient baseline and its hyperparameters.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -21,13 +75,19 @@ pub enum AlgorithmConfig {
 }
 
 impl AlgorithmConfig {
-    /// The algorithm's name as in experiment files: `trpo`, `cpo`, `ppo_lagrangian`.
-    pub fn name(&self) -> &'static str {
+    /// Which algorithm this configures.
+    pub fn algorithm(&self) -> Algorithm {
         match self {
-            Self::Trpo(_) => "trpo",
-            Self::Cpo(_) => "cpo",
-            Self::PpoLagrangian(_) => "ppo_lagrangian",
+            Self::Trpo(_) => Algorithm::Trpo,
+            Self::Cpo(_) => Algorithm::Cpo,
+            Self::PpoLagrangian(_) => Algorithm::PpoLagrangian,
         }
+    }
+
+    /// The algorithm's name as in experiment files: `trpo`, `cpo`, `ppo_lagrangian`
+    /// ([`Algorithm::name`]).
+    pub fn name(&self) -> &'static str {
+        self.algorithm().name()
     }
 
     /// Trains with this algorithm on `env`.
@@ -58,6 +118,25 @@ mod tests {
         assert_eq!(t, AlgorithmConfig::Trpo(TrpoConfig { penalty: 100.0, ..TrpoConfig::default() }));
         let err = serde_json::from_str::<AlgorithmConfig>(r#"{"ppo_lagrangian": {"lr": 1}}"#).unwrap_err();
         assert!(err.to_string().contains("unknown field `lr`"), "{err}");
+    }
+
+    #[test]
+    fn one_name_table_for_serde_from_str_and_the_config_tags() {
+        for a in Algorithm::ALL {
+            assert_eq!(serde_json::to_value(a).unwrap(), serde_json::json!(a.name()));
+            assert_eq!(a.name().parse::<Algorithm>(), Ok(a));
+            assert_eq!(a.to_string(), a.name());
+        }
+        assert_eq!("sac".parse::<Algorithm>(), Err(UnknownAlgorithm("sac".to_string())));
+        let configs = [
+            AlgorithmConfig::Trpo(TrpoConfig::default()),
+            AlgorithmConfig::Cpo(CpoConfig::default()),
+            AlgorithmConfig::PpoLagrangian(PpoLagrangianConfig::default()),
+        ];
+        for c in configs {
+            let tagged = serde_json::to_value(&c).unwrap();
+            assert_eq!(tagged.as_object().unwrap().keys().collect::<Vec<_>>(), [c.name()], "{c:?}");
+        }
     }
 
     /// One invalid value per checked field: the error names that field.

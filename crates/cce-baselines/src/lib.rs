@@ -16,7 +16,8 @@
 //!   (multiplier update), [`surrogate`], [`adam`]; [`rollout`] (batches, evaluation,
 //!   random streams).
 //! - One file per algorithm: [`trpo`], [`cpo`], [`ppo_lagrangian`], each with its
-//!   serde config; [`algorithm::AlgorithmConfig`] dispatches to them.
+//!   serde config; [`algorithm::AlgorithmConfig`] dispatches to them, [`Algorithm`]
+//!   names them (and CCE).
 //! - [`driver`]: the loop they share, [`RunSpec`] in, [`IterationReport`]s to an
 //!   [`Observer`], [`TrainResult`] out.
 //!
@@ -65,7 +66,7 @@ pub mod surrogate;
 pub mod toy;
 pub mod trpo;
 
-pub use algorithm::AlgorithmConfig;
+pub use algorithm::{Algorithm, AlgorithmConfig, UnknownAlgorithm};
 pub use cce_rl::episode::{EnvError, Episode, EpisodicEnv, Step};
 pub use driver::{IterationReport, Observer, RunSpec, StepInfo, TrainError, TrainResult};
 pub use policy::{Fisher, GaussianMlp};

@@ -10,6 +10,7 @@ use anyhow::{bail, Context, Result};
 use cce_baselines::cpo::CpoConfig;
 use cce_baselines::ppo_lagrangian::PpoLagrangianConfig;
 use cce_baselines::trpo::TrpoConfig;
+pub use cce_baselines::Algorithm;
 use cce_baselines::AlgorithmConfig;
 use cce_core::{CceConfig, CceParams, CertifyConfig, StopRules};
 use cce_rl::{Task, TaskConfig};
@@ -88,33 +89,6 @@ pub struct EvalConfig {
 impl Default for EvalConfig {
     fn default() -> Self {
         Self { trajectories: 1000 }
-    }
-}
-
-/// Which algorithm runs.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Algorithm {
-    /// Constrained Cross-Entropy (the `[cce]` section).
-    #[default]
-    Cce,
-    /// TRPO on J, or J - c Z with a fixed penalty (the `[trpo]` section).
-    Trpo,
-    /// CPO (the `[cpo]` section).
-    Cpo,
-    /// PPO-Lagrangian (the `[ppo_lagrangian]` section).
-    PpoLagrangian,
-}
-
-impl Algorithm {
-    /// The name used in file and folder names.
-    pub fn name(self) -> &'static str {
-        match self {
-            Algorithm::Cce => "cce",
-            Algorithm::Trpo => "trpo",
-            Algorithm::Cpo => "cpo",
-            Algorithm::PpoLagrangian => "ppo_lagrangian",
-        }
     }
 }
 
