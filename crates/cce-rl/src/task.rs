@@ -14,16 +14,16 @@
 
 use crate::engine::{nav_returns_batch, nav_returns_with, NavModel, Returns, Scratch};
 use crate::episode::{EnvError, EpisodicEnv, LqrEpisode, NavEpisode, TaskEpisode};
-use crate::functional::{Functional, FunctionalError, LinearForm};
-use crate::lqr::{LqrConfig, LqrError};
-use crate::nav::{NavConfig, NavError, State};
-use crate::policy::{Architecture, PolicyError};
+use crate::functional::LinearForm;
+use crate::lqr::LqrConfig;
+use crate::nav::{NavConfig, State};
+use crate::policy::Architecture;
 use crate::reference::{rollout, Trajectory};
 use cce_core::rng::{stream, Purpose};
 use cce_core::testfns::ConstrainedLqr;
 use cce_core::{
-    certify, BoxError, CandidateReturns, Certificate, CertifyConfig, CertifyError, Estimate, Evaluation,
-    Population, Problem, Support,
+    certify, BoxError, CandidateReturns, Certificate, CertifyConfig, Estimate, Evaluation, Population,
+    Problem, Support,
 };
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -31,180 +31,11 @@ use serde::{Deserialize, Serialize};
 /// Stream index (`a` of `Purpose::User`) of the start states of an evaluation.
 pub const START_STREAM: u64 = cce_core::streams::START_STATES;
 
-/// The scenario of a task.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case", deny_unknown_fields)]
-pub enum ScenarioConfig {
-    /// The navigation scenario with an MLP policy.
-    Nav {
-        /// Geometry and constants. Default: those of `docs/nav.md`.
-        #[serde(default)]
-        world: NavConfig,
-        /// Hidden layer widths of the MLP 4 -> hidden.. -> 2. Default [30, 30].
-        #[serde(default = "default_hidden")]
-        hidden: Vec<usize>,
-        /// J, the objective (maximised).
-        objective: Functional,
-        /// Z, the cost (H = E\[Z\] <= d).
-        cost: Functional,
-    },
-    /// The constrained LQR with a linear policy u = K x (`docs/lqr.md`).
-    Lqr {
-        /// The instance. Default: that of `docs/lqr.md`.
-        #[serde(default)]
-        system: LqrConfig,
-        /// G and H from the closed forms instead of M simulated trajectories.
-        /// Default false (sampled mode).
-        #[serde(default)]
-        exact: bool,
-    },
-}
+mod config;
+mod error;
 
-fn default_hidden() -> Vec<usize> {
-    vec![30, 30]
-}
-fn default_trajectories() -> usize {
-    10
-}
-
-/// A task as a config file gives it.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TaskConfig {
-    /// The scenario, policy shape, J and Z.
-    pub scenario: ScenarioConfig,
-    /// d, the constraint bound (H <= d).
-    pub bound: f64,
-    /// M >= 1, trajectories per evaluation. Default 10.
-    #[serde(default = "default_trajectories")]
-    pub trajectories: usize,
-    /// Optimise G = E\[exp(J)\] and report E\[J\]: needed when J can be <= 0 and CCE uses
-    /// the paper's G-weighting (`weights = "objective"`, which needs G > 0); the other
-    /// weightings take G = E\[J\] as it is. Default false.
-    #[serde(default)]
-    pub exp_objective: bool,
-    /// Margin >= 0: learning aims at H <= d - margin, so that the returned policy can be
-    /// certified at H <= d. Default 0 (the paper).
-    #[serde(default, skip_serializing_if = "is_zero")]
-    pub margin: f64,
-    /// Every policy of one population is evaluated on the same M start states (common
-    /// random numbers), so that the elites differ by their policy and not by their luck.
-    /// Default false (the paper: fresh start states per policy).
-    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
-    pub common_starts: bool,
-}
-
-fn is_zero(x: &f64) -> bool {
-    *x == 0.0
-}
-
-/// An invalid task, or a failed evaluation.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[non_exhaustive]
-pub enum TaskError {
-    /// A field is out of range.
-    #[error("task.{field} ({value}) must {rule}")]
-    Field {
-        /// The field.
-        field: &'static str,
-        /// Its value.
-        value: f64,
-        /// The rule.
-        rule: &'static str,
-    },
-    /// The nav constants are invalid.
-    #[error(transparent)]
-    Nav(#[from] NavError),
-    /// The lqr constants are invalid.
-    #[error(transparent)]
-    Lqr(#[from] LqrError),
-    /// J or Z is invalid.
-    #[error("{which}: {source}")]
-    Functional {
-        /// "objective" or "cost".
-        which: &'static str,
-        /// What is wrong.
-        source: FunctionalError,
-    },
-    /// The policy shape or parameters are invalid.
-    #[error(transparent)]
-    Policy(#[from] PolicyError),
-    /// A parameter is not finite.
-    #[error("theta[{index}] = {value} is not finite")]
-    Theta {
-        /// Its index.
-        index: usize,
-        /// Its value.
-        value: f64,
-    },
-    /// G = E[exp J] is not a positive finite f64.
-    #[error(
-        "G = E[exp J] = {g} is not finite and > 0 (J ranges over [{j_min}, {j_max}]): rescale J \
-         so that exp(J) stays within f64"
-    )]
-    ObjectiveRange {
-        /// G.
-        g: f64,
-        /// The smallest J.
-        j_min: f64,
-        /// The largest J.
-        j_max: f64,
-    },
-    /// The certification failed.
-    #[error(transparent)]
-    Certify(#[from] CertifyError),
-    /// Only nav experiments 1-4 exist.
-    #[error("nav experiment {0} does not exist (1-4)")]
-    Experiment(u32),
-    /// What was asked needs simulated trajectories (not the exact lqr mode) or the nav
-    /// scenario.
-    #[error("{0} is not available for this task")]
-    Unsupported(&'static str),
-}
-
-impl TaskConfig {
-    /// Experiment `k` (1-4) of Table 1 in `docs/nav.md`, with G = E[exp J], M = 10 and the
-    /// default 2 x 30 MLP.
-    pub fn nav_experiment(k: u32) -> Result<Self, TaskError> {
-        let mut world = NavConfig::default();
-        let (objective, cost, bound) = match k {
-            1 => {
-                world.absorbing_goal = true;
-                (Functional::j1(), Functional::z_visited(), -0.5)
-            }
-            2 => (Functional::j2(), Functional::z_visited(), -0.5),
-            3 => (Functional::j2(), Functional::z_steps_in_goal(), -5.0),
-            4 => (Functional::j1(), Functional::z_visited_avoiding(), -0.5),
-            _ => return Err(TaskError::Experiment(k)),
-        };
-        Ok(Self {
-            scenario: ScenarioConfig::Nav { world, hidden: default_hidden(), objective, cost },
-            bound,
-            trajectories: 10,
-            exp_objective: true,
-            margin: 0.0,
-            common_starts: false,
-        })
-    }
-    /// `docs/lqr.md` in sampled mode: M = 10 trajectories, d = 10, G = E\[J\] (J = exp(-c/10)).
-    pub fn lqr_sampled() -> Self {
-        Self {
-            scenario: ScenarioConfig::Lqr { system: LqrConfig::default(), exact: false },
-            bound: 10.0,
-            trajectories: 10,
-            exp_objective: false,
-            margin: 0.0,
-            common_starts: false,
-        }
-    }
-    /// `docs/lqr.md` in exact mode (closed forms).
-    pub fn lqr_exact() -> Self {
-        Self {
-            scenario: ScenarioConfig::Lqr { system: LqrConfig::default(), exact: true },
-            ..Self::lqr_sampled()
-        }
-    }
-}
+pub use config::{ScenarioConfig, TaskConfig};
+pub use error::TaskError;
 
 /// The checked scenario.
 #[derive(Clone, Debug)]
