@@ -10,7 +10,7 @@
 //! (seed, `Purpose::User`, [`START_STREAM`], 0) of the seed the optimizer gives each
 //! policy, so a policy's estimate depends on nothing else (not the thread count).
 //! [`TaskConfig::nav_experiment`] gives Table 1 of `docs/nav.md`; a config file can write any
-//! other combination of [`Functional`]s.
+//! other combination of [`Functional`](crate::Functional)s.
 
 use crate::engine::{nav_returns_batch, nav_returns_with, NavModel, Returns, Scratch};
 use crate::episode::{EnvError, EpisodicEnv, LqrEpisode, NavEpisode, TaskEpisode};
