@@ -1,4 +1,5 @@
-//! One entry point for the CLI: an externally tagged enum of the algorithms' configs
+//! One entry point for the CLI: [`Algorithm`], the algorithm choice and the one table
+//! of its names, and an externally tagged enum of the baselines' configs
 //! (`{"cpo": {...}}`, in TOML a `[cpo]` table), dispatching to their `train`.
 
 use crate::cpo::{self, CpoConfig};
@@ -8,36 +9,85 @@ use crate::trpo::{self, TrpoConfig};
 use crate::EpisodicEnv;
 use serde::{Deserialize, Serialize};
 
+/// Which algorithm runs: CCE or one of the gradient baselines. Its names (serde's,
+/// [`Algorithm::name`], [`std::str::FromStr`]) are those of experiment files, folder
+/// names and the baselines' config sections.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Algorithm {
+    /// Constrained Cross-Entropy (the `[cce]` section).
+    #[default]
+    Cce,
+    /// TRPO on J, or J - c Z with a fixed penalty (the `[trpo]` section).
+    Trpo,
+    /// CPO (the `[cpo]` section).
+    Cpo,
+    /// PPO-Lagrangian (the `[ppo_lagrangian]` section).
+    PpoLagrangian,
+}
+
+impl Algorithm {
+    /// Every algorithm, CCE first.
+    pub const ALL: [Algorithm; 4] =
+        [Algorithm::Cce, Algorithm::Trpo, Algorithm::Cpo, Algorithm::PpoLagrangian];
+
+    /// The name used in experiment files, file and folder names: `cce`, `trpo`, `cpo`,
+    /// `ppo_lagrangian`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Algorithm::Cce => "cce",
+            Algorithm::Trpo => "trpo",
+            Algorithm::Cpo => "cpo",
+            Algorithm::PpoLagrangian => "ppo_lagrangian",
+        }
+    }
+}
+
+impl std::fmt::Display for Algorithm {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// An algorithm name that is none of [`Algorithm::ALL`]'s.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("unknown algorithm {0:?} (cce, trpo, cpo or ppo_lagrangian)")]
+pub struct UnknownAlgorithm(pub String);
+
+impl std::str::FromStr for Algorithm {
+    type Err = UnknownAlgorithm;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Algorithm::ALL.into_iter().find(|a| a.name() == s).ok_or_else(|| UnknownAlgorithm(s.to_string()))
+    }
+}
+
 /// A gradient baseline and its hyperparameters.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum AlgorithmConfig {
     /// TRPO on J, or on J - c Z ([`TrpoConfig::penalty`]).
     Trpo(TrpoConfig),
-    /// CPO with the constraint E\[Z\] <= [`CpoConfig::bound`].
+    /// CPO with the constraint E\[Z\] <= d ([`RunSpec::bound`]).
     Cpo(CpoConfig),
-    /// PPO-Lagrangian with the constraint E\[Z\] <= [`PpoLagrangianConfig::bound`].
+    /// PPO-Lagrangian with the constraint E\[Z\] <= d ([`RunSpec::bound`]).
     PpoLagrangian(PpoLagrangianConfig),
 }
 
 impl AlgorithmConfig {
-    /// The algorithm's name as in experiment files: `trpo`, `cpo`, `ppo_lagrangian`.
-    pub fn name(&self) -> &'static str {
+    /// Which algorithm this configures.
+    pub fn algorithm(&self) -> Algorithm {
         match self {
-            Self::Trpo(_) => "trpo",
-            Self::Cpo(_) => "cpo",
-            Self::PpoLagrangian(_) => "ppo_lagrangian",
+            Self::Trpo(_) => Algorithm::Trpo,
+            Self::Cpo(_) => Algorithm::Cpo,
+            Self::PpoLagrangian(_) => Algorithm::PpoLagrangian,
         }
     }
 
-    /// The same config with the constraint bound d set where the algorithm uses it
-    /// (CPO, PPO-Lagrangian); TRPO never sees d.
-    pub fn with_bound(self, d: f64) -> Self {
-        match self {
-            Self::Trpo(c) => Self::Trpo(c),
-            Self::Cpo(c) => Self::Cpo(CpoConfig { bound: d, ..c }),
-            Self::PpoLagrangian(c) => Self::PpoLagrangian(PpoLagrangianConfig { bound: d, ..c }),
-        }
+    /// The algorithm's name as in experiment files: `trpo`, `cpo`, `ppo_lagrangian`
+    /// ([`Algorithm::name`]).
+    pub fn name(&self) -> &'static str {
+        self.algorithm().name()
     }
 
     /// Trains with this algorithm on `env`.
@@ -63,12 +113,30 @@ mod tests {
     fn parses_tagged_configs_with_defaults_and_rejects_unknown_fields() {
         let c: AlgorithmConfig = serde_json::from_str(r#"{"cpo": {"max_kl": 0.02}}"#).unwrap();
         assert_eq!(c, AlgorithmConfig::Cpo(CpoConfig { max_kl: 0.02, ..CpoConfig::default() }));
-        assert_eq!(c.clone().with_bound(-0.5).name(), "cpo");
-        assert!(matches!(c.with_bound(-0.5), AlgorithmConfig::Cpo(CpoConfig { bound: -0.5, .. })));
+        assert_eq!(c.name(), "cpo");
         let t: AlgorithmConfig = serde_json::from_str(r#"{"trpo": {"penalty": 100}}"#).unwrap();
-        assert_eq!(t.clone().with_bound(3.0), t);
+        assert_eq!(t, AlgorithmConfig::Trpo(TrpoConfig { penalty: 100.0, ..TrpoConfig::default() }));
         let err = serde_json::from_str::<AlgorithmConfig>(r#"{"ppo_lagrangian": {"lr": 1}}"#).unwrap_err();
         assert!(err.to_string().contains("unknown field `lr`"), "{err}");
+    }
+
+    #[test]
+    fn one_name_table_for_serde_from_str_and_the_config_tags() {
+        for a in Algorithm::ALL {
+            assert_eq!(serde_json::to_value(a).unwrap(), serde_json::json!(a.name()));
+            assert_eq!(a.name().parse::<Algorithm>(), Ok(a));
+            assert_eq!(a.to_string(), a.name());
+        }
+        assert_eq!("sac".parse::<Algorithm>(), Err(UnknownAlgorithm("sac".to_string())));
+        let configs = [
+            AlgorithmConfig::Trpo(TrpoConfig::default()),
+            AlgorithmConfig::Cpo(CpoConfig::default()),
+            AlgorithmConfig::PpoLagrangian(PpoLagrangianConfig::default()),
+        ];
+        for c in configs {
+            let tagged = serde_json::to_value(&c).unwrap();
+            assert_eq!(tagged.as_object().unwrap().keys().collect::<Vec<_>>(), [c.name()], "{c:?}");
+        }
     }
 
     /// One invalid value per checked field: the error names that field.
@@ -95,7 +163,6 @@ mod tests {
         }
         type C = CpoConfig;
         let cpo: Vec<(&str, C)> = vec![
-            ("bound", C { bound: f64::INFINITY, ..C::default() }),
             ("gamma", C { gamma: 1.5, ..C::default() }),
             ("gae_lambda", C { gae_lambda: -0.5, ..C::default() }),
             ("cost_gamma", C { cost_gamma: 0.0, ..C::default() }),
@@ -108,11 +175,13 @@ mod tests {
             ("batch_trajectories", C { batch_trajectories: 0, ..C::default() }),
         ];
         for (field, c) in cpo {
-            assert!(c.check(&env).unwrap_err().to_string().starts_with(&format!("{field} (")), "{field}");
+            assert!(
+                c.check(&env, 0.0).unwrap_err().to_string().starts_with(&format!("{field} (")),
+                "{field}"
+            );
         }
         type P = PpoLagrangianConfig;
         let ppo: Vec<(&str, P)> = vec![
-            ("bound", P { bound: f64::NAN, ..P::default() }),
             ("gamma", P { gamma: -1.0, ..P::default() }),
             ("gae_lambda", P { gae_lambda: 1.1, ..P::default() }),
             ("cost_gamma", P { cost_gamma: 2.0, ..P::default() }),
@@ -127,10 +196,18 @@ mod tests {
             ("eval_episodes", P { eval_episodes: 0, ..P::default() }),
         ];
         for (field, c) in ppo {
-            assert!(c.check(&env).unwrap_err().to_string().starts_with(&format!("{field} (")), "{field}");
+            assert!(
+                c.check(&env, 0.0).unwrap_err().to_string().starts_with(&format!("{field} (")),
+                "{field}"
+            );
         }
-        assert!(TrpoConfig::default().check(&env).is_ok() && CpoConfig::default().check(&env).is_ok());
-        assert!(PpoLagrangianConfig::default().check(&env).is_ok());
+        // d comes from the task, not the config, and is checked with it.
+        let err = C::default().check(&env, f64::INFINITY).unwrap_err().to_string();
+        assert!(err.starts_with("bound ("), "{err}");
+        let err = P::default().check(&env, f64::NAN).unwrap_err().to_string();
+        assert!(err.starts_with("bound ("), "{err}");
+        assert!(TrpoConfig::default().check(&env).is_ok() && CpoConfig::default().check(&env, 0.0).is_ok());
+        assert!(PpoLagrangianConfig::default().check(&env, 0.0).is_ok());
     }
 
     #[test]
@@ -138,12 +215,13 @@ mod tests {
         let env = crate::toy::DoubleIntegrator { horizon: 5 };
         let err = TrpoConfig { max_kl: -1.0, ..TrpoConfig::default() }.check(&env).unwrap_err();
         assert_eq!(err.to_string(), "max_kl (-1) must be positive and finite");
-        let err = CpoConfig { backtrack_ratio: 1.0, ..CpoConfig::default() }.check(&env).unwrap_err();
+        let err = CpoConfig { backtrack_ratio: 1.0, ..CpoConfig::default() }.check(&env, 0.0).unwrap_err();
         assert_eq!(err.to_string(), "backtrack_ratio (1) must lie in (0, 1)");
-        let err =
-            PpoLagrangianConfig { minibatches: 0, ..PpoLagrangianConfig::default() }.check(&env).unwrap_err();
+        let err = PpoLagrangianConfig { minibatches: 0, ..PpoLagrangianConfig::default() }
+            .check(&env, 0.0)
+            .unwrap_err();
         assert_eq!(err.to_string(), "minibatches (0) must be positive");
-        let err = CpoConfig { hidden: vec![3, 0], ..CpoConfig::default() }.check(&env).unwrap_err();
+        let err = CpoConfig { hidden: vec![3, 0], ..CpoConfig::default() }.check(&env, 0.0).unwrap_err();
         assert_eq!(err.to_string(), "hidden ([3, 0]) must hold positive layer sizes");
     }
 }
