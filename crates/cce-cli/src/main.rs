@@ -5,7 +5,7 @@
 //!
 //! | layer | modules |
 //! |---|---|
-//! | commands | [`reproduce`], [`sweep`], [`eval`], [`bench`] |
+//! | commands | [`reproduce`], [`sweep`], [`eval`], [`bench`](mod@bench) |
 //! | a run | [`run`]: new, resume, the seed loop, checkpoints |
 //! | one seed | [`cce_seed`] (CCE), [`gradient`] (the baselines) |
 //! | a seed's parts | [`init`], [`progress`], [`certify`], [`estimate`], [`plots`] (of run folders; drawing in [`plot`]) |
