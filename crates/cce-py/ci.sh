@@ -36,10 +36,19 @@ cd "$here"
 phase "Safety-Gymnasium benchmark, tiny budget (Python 3.10)"
 # safety-gymnasium 1.0 runs on Python 3.10 only: use a 3.10 interpreter if the machine
 # has one (on PATH or under pyenv), else say that this step is skipped.
-py310="$(command -v python3.10 || true)"
-if [ -z "$py310" ] && command -v pyenv >/dev/null; then
-    py310="$(ls "$(pyenv root)"/versions/3.10*/bin/python3.10 2>/dev/null | tail -1 || true)"
+# (A pyenv shim named python3.10 may exist and still fail: try each candidate.)
+py310=""
+candidates=()
+if command -v pyenv >/dev/null; then
+    candidates+=("$(pyenv root)"/versions/3.10*/bin/python3.10)
 fi
+candidates+=("$(command -v python3.10 || true)")
+for c in "${candidates[@]}"; do
+    if [ -n "$c" ] && [ -x "$c" ] && "$c" -c 'import sys; assert sys.version_info[:2] == (3, 10)' 2>/dev/null; then
+        py310="$c"
+        break
+    fi
+done
 if [ -n "$py310" ]; then
     venv310="$(dirname "$venv")/venv310"
     "$py310" -m venv "$venv310"
