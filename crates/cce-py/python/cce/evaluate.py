@@ -269,7 +269,7 @@ class Evaluator:
         results = self._run(rows, observe=normalizer is not None)
         evaluations = assemble(results, len(rows), self.spec.episodes, self.temperature)
         if normalizer is not None:
-            batch = (0, normalizer.mean * 0.0, normalizer.m2 * 0.0)
+            batch = (0, np.zeros_like(normalizer.mean), np.zeros_like(normalizer.m2))
             for r in sorted(results, key=lambda r: r.key):
                 if r.observations is not None:
                     batch = merge(batch, r.observations)

@@ -166,10 +166,7 @@ class MlpPolicy:
             shift, scale = self.normalizer.mean.copy(), self.normalizer.std()
 
         def act(obs):
-            h = (np.asarray(obs, dtype=np.float64).reshape(-1) - shift) / scale
-            for w, b in layers:
-                h = np.tanh(w @ h + b)
-            return to_env(h)
+            return to_env(self.outputs(layers, (np.asarray(obs, dtype=np.float64).reshape(-1) - shift) / scale))
 
         return act
 
