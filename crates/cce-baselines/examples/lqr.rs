@@ -28,29 +28,6 @@ type Error = Box<dyn std::error::Error + Send + Sync>;
 /// The start of every algorithm.
 const K0: [f64; 2] = [-10.0, -10.0];
 
-/// The feasible K with the largest G: a grid over [-25, 5] x [-15, 5], then three finer
-/// grids of two steps either side of the best point (`docs/lqr.md`).
-fn optimum(lqr: &ConstrainedLqr) -> ([f64; 2], f64) {
-    let (mut lo, mut hi, mut n) = ([-25.0, -15.0], [5.0, 5.0], [301, 201]);
-    let mut best = ([0.0, 0.0], f64::NEG_INFINITY);
-    for _ in 0..4 {
-        let step = [(hi[0] - lo[0]) / (n[0] - 1) as f64, (hi[1] - lo[1]) / (n[1] - 1) as f64];
-        for i in 0..n[0] {
-            for j in 0..n[1] {
-                let k = [lo[0] + i as f64 * step[0], lo[1] + j as f64 * step[1]];
-                let (g, h) = lqr.closed_form(k);
-                if h <= lqr.bound && g > best.1 {
-                    best = (k, g);
-                }
-            }
-        }
-        lo = [best.0[0] - 2.0 * step[0], best.0[1] - 2.0 * step[1]];
-        hi = [best.0[0] + 2.0 * step[0], best.0[1] + 2.0 * step[1]];
-        n = [201, 201];
-    }
-    best
-}
-
 /// The baselines' configs on the LQR: linear policy without bias, gamma 1, d = 10.
 fn baseline(name: &str) -> Result<AlgorithmConfig, Error> {
     Ok(match name {
@@ -117,7 +94,7 @@ fn main() -> Result<(), Error> {
     let seeds: u64 = args.get(1).map_or(Ok(5), |s| s.parse())?;
     let task = Task::new(&TaskConfig::lqr_sampled())?;
     let lqr = ConstrainedLqr::default();
-    let (k_star, g_star) = optimum(&lqr);
+    let (k_star, g_star) = lqr.grid_optimum();
     let h_start = lqr.closed_form(K0).1;
     println!(
         "G* = {g_star:.5} at K* = ({:.3}, {:.3}), d = {}; start K = {K0:?} (H = {h_start:.1})",

@@ -10,33 +10,11 @@ use cce_baselines::driver::{IterationReport, RunSpec};
 use cce_core::testfns::ConstrainedLqr;
 use cce_rl::{Task, TaskConfig};
 
-/// The largest G over a feasible grid, refined three times around the best point.
-fn g_star(lqr: &ConstrainedLqr) -> f64 {
-    let (mut lo, mut hi, mut n) = ([-25.0, -15.0], [5.0, 5.0], 151);
-    let mut best = ([0.0, 0.0], f64::NEG_INFINITY);
-    for _ in 0..4 {
-        let step = [(hi[0] - lo[0]) / (n - 1) as f64, (hi[1] - lo[1]) / (n - 1) as f64];
-        for i in 0..n {
-            for j in 0..n {
-                let k = [lo[0] + i as f64 * step[0], lo[1] + j as f64 * step[1]];
-                let (g, h) = lqr.closed_form(k);
-                if h <= lqr.bound && g > best.1 {
-                    best = (k, g);
-                }
-            }
-        }
-        lo = [best.0[0] - 2.0 * step[0], best.0[1] - 2.0 * step[1]];
-        hi = [best.0[0] + 2.0 * step[0], best.0[1] + 2.0 * step[1]];
-        n = 101;
-    }
-    best.1
-}
-
 #[test]
 fn cpo_gets_within_5_percent_of_the_constrained_optimum() {
     let task = Task::new(&TaskConfig::lqr_sampled()).unwrap();
     let lqr = ConstrainedLqr::default();
-    let g_star = g_star(&lqr);
+    let (_, g_star) = lqr.grid_optimum();
     assert!((g_star - 0.51385).abs() < 1e-3, "the grid's G* {g_star}");
     let config = CpoConfig { hidden: vec![], output_bias: false, gamma: 1.0, ..CpoConfig::default() };
     let mut good = 0;

@@ -99,6 +99,30 @@ impl ConstrainedLqr {
         let h = if h.is_finite() { h } else { f64::INFINITY };
         (g, h)
     }
+
+    /// (K*, G*): the feasible K with the largest G on a grid over [-25, 5] x [-15, 5],
+    /// then on three finer grids of two steps either side of the best point so far
+    /// (`docs/lqr.md`). A reference for examples and tests of other crates.
+    pub fn grid_optimum(&self) -> ([f64; 2], f64) {
+        let (mut lo, mut hi, mut n) = ([-25.0, -15.0], [5.0, 5.0], [301, 201]);
+        let mut best = ([0.0, 0.0], f64::NEG_INFINITY);
+        for _ in 0..4 {
+            let step = [(hi[0] - lo[0]) / (n[0] - 1) as f64, (hi[1] - lo[1]) / (n[1] - 1) as f64];
+            for i in 0..n[0] {
+                for j in 0..n[1] {
+                    let k = [lo[0] + i as f64 * step[0], lo[1] + j as f64 * step[1]];
+                    let (g, h) = self.closed_form(k);
+                    if h <= self.bound && g > best.1 {
+                        best = (k, g);
+                    }
+                }
+            }
+            lo = [best.0[0] - 2.0 * step[0], best.0[1] - 2.0 * step[1]];
+            hi = [best.0[0] + 2.0 * step[0], best.0[1] + 2.0 * step[1]];
+            n = [201, 201];
+        }
+        best
+    }
 }
 
 impl Problem for ConstrainedLqr {

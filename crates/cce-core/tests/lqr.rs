@@ -130,3 +130,17 @@ fn constrained_lqr_reaches_the_true_optimum_with_cma_updates() {
     let good = seeds_at_optimum_from(&lqr, &params, sep, 300, "CMA, separable");
     assert!(good >= 18, "separable: only {good} of 20 seeds reached the optimum");
 }
+
+// The two grids differ in resolution, so their G* agree to about 1e-5, not to rounding.
+#[test]
+fn the_library_grid_optimum_agrees_with_this_files_own_grid() {
+    let lqr = ConstrainedLqr::default();
+    let (k_mine, g_mine) = true_optimum(&lqr);
+    let (k_lib, g_lib) = lqr.grid_optimum();
+    assert!(lqr.closed_form(k_lib).1 <= lqr.bound, "the library's K* is infeasible");
+    assert!((g_lib - g_mine).abs() <= 1e-4 * g_mine, "G*: library {g_lib}, this test's grid {g_mine}");
+    assert!(
+        (k_lib[0] - k_mine[0]).abs() < 0.05 && (k_lib[1] - k_mine[1]).abs() < 0.05,
+        "{k_lib:?} vs {k_mine:?}"
+    );
+}
