@@ -139,7 +139,22 @@ fn full_statistic(theta: &[f64], out: &mut [f64]) {
     }
 }
 
-fn check_finite(what: &'static str, v: &[f64]) -> Result<(), DistributionError> {
+/// Every entry of `v` finite, or the first that is not. `tell` checks a whole population
+/// with it (57,100 numbers for the nav policy at n = 50), so the all-finite case is one
+/// branch-free pass in eight lanes, which the compiler vectorises: x * 0 is 0 for a finite
+/// x and NaN otherwise, and a NaN stays in its lane's sum. `position` then finds the culprit.
+pub(crate) fn check_finite(what: &'static str, v: &[f64]) -> Result<(), DistributionError> {
+    let chunks = v.chunks_exact(8);
+    let rest = chunks.remainder();
+    let mut lanes = [0.0f64; 8];
+    for chunk in chunks {
+        for (lane, x) in lanes.iter_mut().zip(chunk) {
+            *lane += x * 0.0;
+        }
+    }
+    if lanes.iter().chain(rest).all(|x| x.is_finite()) {
+        return Ok(());
+    }
     match v.iter().position(|x| !x.is_finite()) {
         Some(index) => Err(DistributionError::NotFinite { what, index, value: v[index] }),
         None => Ok(()),

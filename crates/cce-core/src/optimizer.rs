@@ -22,7 +22,7 @@ mod params;
 pub(crate) use params::check_schedules;
 pub use params::{CceConfig, CceError, CceParams, CceParamsParts};
 
-use crate::distribution::{DistributionError, ExpFamily};
+use crate::distribution::{check_finite, ExpFamily};
 use crate::elite::{elite_weights, select_elites, select_elites_multi, Branch, EliteWeights, Elites};
 use crate::rng::{stream, Purpose};
 use serde::{Deserialize, Serialize};
@@ -359,13 +359,7 @@ impl<D: ExpFamily> Cce<D> {
         if population.is_empty() {
             return mismatch("population size".into(), 0, self.params.schedules.n(l));
         }
-        if let Some(i) = population.thetas.iter().position(|x| !x.is_finite()) {
-            return Err(CceError::Distribution(DistributionError::NotFinite {
-                what: "population",
-                index: i,
-                value: population.thetas[i],
-            }));
-        }
+        check_finite("population", &population.thetas)?;
         if evaluations.len() != population.len() {
             return mismatch("number of evaluations".into(), evaluations.len(), population.len());
         }

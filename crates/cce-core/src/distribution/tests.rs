@@ -206,3 +206,26 @@ fn full_deserialize_validates() {
     assert_eq!(kept.chol, l);
     assert_eq!(serde_json::to_string(&kept).unwrap(), parts(cov, l));
 }
+
+#[test]
+fn check_finite_names_the_first_non_finite_entry() {
+    // Lengths around the eight-lane chunks, a bad value in a chunk or in the remainder,
+    // huge finite values (whose x * 0 is still 0) and every kind of non-finite number.
+    for len in [0usize, 1, 7, 8, 9, 16, 23, 57] {
+        let v: Vec<f64> = (0..len).map(|i| if i % 3 == 0 { f64::MAX } else { -1e-300 * i as f64 }).collect();
+        assert_eq!(check_finite("v", &v), Ok(()), "len {len}");
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            for at in (0..len).step_by(3) {
+                let mut w = v.clone();
+                w[at] = bad;
+                if at + 2 < len {
+                    w[at + 2] = f64::NAN; // a later bad entry must not be the one named
+                }
+                match check_finite("v", &w) {
+                    Err(DistributionError::NotFinite { what: "v", index, .. }) => assert_eq!(index, at),
+                    other => panic!("len {len}, {bad} at {at}: {other:?}"),
+                }
+            }
+        }
+    }
+}

@@ -7,6 +7,7 @@ use crate::distribution::{
 };
 use rand::Rng;
 use rand_distr::StandardNormal;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// The serialized form of a [`SepCmaGaussian`], checked on load.
@@ -87,11 +88,15 @@ impl ExpFamily for SepCmaGaussian {
         self.parts.c.iter().map(|c| self.parts.sigma * c.sqrt()).collect()
     }
     fn sample_to_slice<R: Rng + ?Sized>(&self, rng: &mut R, out: &mut [f64]) {
-        let p = &self.parts;
-        for ((o, m), c) in out.iter_mut().zip(&p.mean).zip(&p.c) {
-            let z: f64 = rng.sample(StandardNormal);
-            *o = m + p.sigma * c.sqrt() * z;
-        }
+        sample_scaled(rng, &self.parts.mean, &self.std_devs(), out);
+    }
+    /// As the default, but with the standard deviations sigma sqrt(c_j) worked out once
+    /// per population rather than once per sample (the same products, so the same bits).
+    fn sample_rows<R: Rng + Send>(&self, rngs: &mut [R], out: &mut [f64]) {
+        let std = self.std_devs();
+        out.par_chunks_mut(self.dim())
+            .zip(rngs.par_iter_mut())
+            .for_each(|(row, rng)| sample_scaled(rng, &self.parts.mean, &std, row));
     }
     fn stat_len(&self) -> usize {
         2 * self.dim()
@@ -168,5 +173,13 @@ impl ExpFamily for SepCmaGaussian {
         cov.iter_mut().for_each(|v| *v *= scale);
         let parts = SepCmaParts { mean: s.mean, sigma, c: cov, p_sigma, p_c, generation: p.generation + 1 };
         Ok((Self::try_from(parts)?, floored))
+    }
+}
+
+/// out_j = mean_j + std_j z_j with z_j ~ N(0, 1) drawn in order.
+fn sample_scaled<R: Rng + ?Sized>(rng: &mut R, mean: &[f64], std: &[f64], out: &mut [f64]) {
+    for ((o, m), s) in out.iter_mut().zip(mean).zip(std) {
+        let z: f64 = rng.sample(StandardNormal);
+        *o = m + s * z;
     }
 }
