@@ -73,6 +73,7 @@ pub use optimizer::{
 };
 pub use run::{
     BoxError, Executor, FnProblem, IterationReport, Observer, Problem, RunError, RunResult, RunState,
+    StepTimes,
 };
 pub use schedule::{Schedules, SchedulesParts};
 pub use stop::{StopError, StopReason, StopRules};

@@ -1,7 +1,8 @@
 //! The run loop: the one place that drives a [`Cce`] on a [`Problem`] (argmin's
 //! `Executor`). Each iteration: ask, evaluate the population in parallel, tell,
 //! evaluate the distribution's mean afresh, check the stopping rules, notify the
-//! observers. Users who want their own loop drive `Cce::ask`/`Cce::tell` directly.
+//! observers. A caller with its own stopping test calls [`Executor::step`] in a loop;
+//! only users who evaluate outside Rust (Python's `ask`/`tell`) drive `Cce` directly.
 //!
 //! Randomness: sample i of iteration l is evaluated with the seed
 //! `derive_seed(seed, Evaluation, l, i)` and the mean with
@@ -176,6 +177,20 @@ impl<D: ExpFamily> RunResult<D> {
     }
 }
 
+/// Seconds each phase of the last [`Executor::step`] took (wall time, so kept out of
+/// the reports and checkpoints; `cce bench iteration` prints them).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepTimes {
+    /// `ask`: drawing the population.
+    pub ask: f64,
+    /// Evaluating the population, re-evaluations included.
+    pub evaluate: f64,
+    /// `tell`: the elites, the moment update and the refit.
+    pub tell: f64,
+    /// The fresh evaluation of the mean.
+    pub mean: f64,
+}
+
 /// Drives a [`Cce`] on a [`Problem`] until a stopping rule holds.
 pub struct Executor<'a, P: Problem + ?Sized, D: ExpFamily> {
     problem: &'a P,
@@ -183,6 +198,7 @@ pub struct Executor<'a, P: Problem + ?Sized, D: ExpFamily> {
     stop: StopRules,
     state: RunState<D>,
     observers: Vec<Box<dyn Observer<D> + 'a>>,
+    times: StepTimes,
 }
 
 impl<'a, P: Problem + ?Sized, D: ExpFamily> Executor<'a, P, D> {
@@ -212,13 +228,23 @@ impl<'a, P: Problem + ?Sized, D: ExpFamily> Executor<'a, P, D> {
             return Err(RunError::Dimension { problem: problem.dim(), distribution });
         }
         let cce = Cce::from_state(params, state.optimizer.clone());
-        Ok(Self { problem, cce, stop, state, observers: Vec::new() })
+        Ok(Self { problem, cce, stop, state, observers: Vec::new(), times: StepTimes::default() })
     }
 
     /// Add an observer; observers are called in the order added.
     pub fn observe(mut self, observer: impl Observer<D> + 'a) -> Self {
         self.observers.push(Box::new(observer));
         self
+    }
+
+    /// The current distribution's mean.
+    pub fn mean(&self) -> &[f64] {
+        self.cce.mean()
+    }
+
+    /// The phase times of the last [`Executor::step`] (zeros before the first).
+    pub fn step_times(&self) -> StepTimes {
+        self.times
     }
 
     /// The stopping reasons that hold now (before any iteration: none, unless a
@@ -239,6 +265,7 @@ impl<'a, P: Problem + ?Sized, D: ExpFamily> Executor<'a, P, D> {
     pub fn step(&mut self) -> Result<IterationReport, RunError> {
         let started = Instant::now();
         let population = self.cce.ask();
+        let asked = Instant::now();
         let l = population.iteration;
         let seed = self.cce.state().seed;
         let seeds: Vec<u64> =
@@ -248,14 +275,22 @@ impl<'a, P: Problem + ?Sized, D: ExpFamily> Executor<'a, P, D> {
             .evaluate_population(&population, &seeds)
             .map_err(|source| RunError::Problem { iteration: l, source })?;
         self.reevaluate(&population, &mut evaluations)?;
+        let evaluated = Instant::now();
         let tell = self
             .cce
             .tell(&population, &evaluations)
             .map_err(|source| RunError::Cce { iteration: l, source })?;
+        let told = Instant::now();
         let mean = self
             .problem
             .evaluate(self.cce.mean(), derive_seed(seed, Purpose::MeanEvaluation, l, 0))
             .map_err(|source| RunError::Problem { iteration: l, source })?;
+        self.times = StepTimes {
+            ask: (asked - started).as_secs_f64(),
+            evaluate: (evaluated - asked).as_secs_f64(),
+            tell: (told - evaluated).as_secs_f64(),
+            mean: told.elapsed().as_secs_f64(),
+        };
 
         let s = &mut self.state;
         s.trajectories += evaluations.iter().map(|e| e.trajectories).sum::<u64>();
