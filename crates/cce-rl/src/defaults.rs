@@ -7,7 +7,7 @@ use crate::task::{Task, TaskError};
 use cce_core::rng::{derive_seed, Purpose};
 use cce_core::streams;
 use cce_core::{
-    BoxError, Cce, CceConfig, CceError, DiagGaussian, DistributionError, EliteWeights, Problem, StopRules,
+    Cce, CceConfig, CceError, DiagGaussian, DistributionError, EliteWeights, Executor, RunError, StopRules,
 };
 
 /// CCE's config, M, the initial standard deviation and the stopping rules for nav.
@@ -58,9 +58,9 @@ pub enum PreRunError {
     /// An evaluation failed.
     #[error(transparent)]
     Task(#[from] TaskError),
-    /// A population evaluation failed.
-    #[error("evaluation failed: {0}")]
-    Evaluation(BoxError),
+    /// The pre-run failed (an evaluation, say).
+    #[error(transparent)]
+    Run(#[from] RunError),
     /// The pre-run's budget ran out.
     #[error("no feasible policy within {0} pre-run iterations")]
     NotFound(u64),
@@ -73,32 +73,25 @@ const PRE_RUN_ITERATIONS: u64 = 100;
 const CHECK_TRAJECTORIES: usize = 200;
 
 /// A feasible initial policy (experiment 1 from a feasible start, Figure 1e): a short
-/// CCE pre-run with [`nav_cce`]'s settings from the random policy `init(seed)`,
-/// stopped at the first iteration whose distribution mean is feasible on 200 fresh
-/// trajectories; returns that mean. At most 100 iterations.
+/// CCE pre-run ([`Executor::step`]) with [`nav_cce`]'s settings from the random policy
+/// `init(seed)`, stopped at the first iteration whose distribution mean is feasible on
+/// 200 fresh trajectories; returns that mean. At most 100 iterations.
 pub fn feasible_initial_policy(task: &Task, seed: u64) -> Result<Vec<f64>, PreRunError> {
     let d = nav_cce();
     let params = d.cce.check(&[task.bound()])?;
     let theta0 = task.architecture().init(seed);
     let pre_seed = derive_seed(seed, Purpose::User, streams::PRE_RUN, 0);
-    let mut cce = Cce::new(params, DiagGaussian::isotropic(theta0, d.initial_std)?, pre_seed);
-    let budget = PRE_RUN_ITERATIONS;
-    for l in 1..=budget {
-        let population = cce.ask();
-        let seeds: Vec<u64> =
-            (0..population.len() as u64).map(|i| derive_seed(pre_seed, Purpose::Evaluation, l, i)).collect();
-        let evaluations = task.evaluate_population(&population, &seeds).map_err(PreRunError::Evaluation)?;
-        cce.tell(&population, &evaluations)?;
-        let check = task.returns(
-            cce.mean(),
-            derive_seed(pre_seed, Purpose::MeanEvaluation, l, 0),
-            CHECK_TRAJECTORIES,
-        )?;
+    let cce = Cce::new(params, DiagGaussian::isotropic(theta0, d.initial_std)?, pre_seed);
+    let mut run = Executor::new(task, cce, StopRules::iterations(PRE_RUN_ITERATIONS))?;
+    while run.stop_reasons().is_empty() {
+        let l = run.step()?.tell.iteration;
+        let check_seed = derive_seed(pre_seed, Purpose::MeanEvaluation, l, 0);
+        let check = task.returns(run.mean(), check_seed, CHECK_TRAJECTORIES)?;
         if check.estimates().1.mean <= task.bound() {
-            return Ok(cce.mean().to_vec());
+            return Ok(run.mean().to_vec());
         }
     }
-    Err(PreRunError::NotFound(budget))
+    Err(PreRunError::NotFound(PRE_RUN_ITERATIONS))
 }
 
 /// A random *infeasible* initial policy: the first of `init(seed)`, `init(seed + 1000)`,

@@ -1,5 +1,6 @@
 //! Integration: CCE reaches feasibility on experiments 1 and 4 from a random infeasible
-//! initial policy, with the default hyperparameters and a reduced budget (fixed seeds).
+//! initial policy, with the default hyperparameters and a reduced budget (fixed seeds);
+//! the feasible pre-run gives what a plain ask/tell loop gives.
 
 use cce_core::{Cce, DiagGaussian, Executor};
 use cce_rl::{defaults, Task, TaskConfig};
@@ -29,4 +30,35 @@ fn experiment_1_from_an_infeasible_start() {
 #[test]
 fn experiment_4_from_an_infeasible_start() {
     reaches_feasibility(4, 2, 20);
+}
+
+/// The feasible pre-run as a plain ask/tell loop (what `feasible_initial_policy` was
+/// before it went through the `Executor`): the first mean feasible on 200 trajectories.
+fn pre_run_by_hand(task: &Task, seed: u64) -> Vec<f64> {
+    use cce_core::rng::{derive_seed, Purpose};
+    use cce_core::Problem;
+    let d = defaults::nav_cce();
+    let pre_seed = derive_seed(seed, Purpose::User, cce_core::streams::PRE_RUN, 0);
+    let initial = DiagGaussian::isotropic(task.architecture().init(seed), d.initial_std).unwrap();
+    let mut cce = Cce::new(d.cce.check(&[task.bound()]).unwrap(), initial, pre_seed);
+    for l in 1..=100 {
+        let population = cce.ask();
+        let seeds: Vec<u64> =
+            (0..population.len() as u64).map(|i| derive_seed(pre_seed, Purpose::Evaluation, l, i)).collect();
+        cce.tell(&population, &task.evaluate_population(&population, &seeds).unwrap()).unwrap();
+        let check =
+            task.returns(cce.mean(), derive_seed(pre_seed, Purpose::MeanEvaluation, l, 0), 200).unwrap();
+        if check.estimates().1.mean <= task.bound() {
+            return cce.mean().to_vec();
+        }
+    }
+    panic!("seed {seed}: no feasible mean in 100 iterations");
+}
+
+#[test]
+fn the_feasible_pre_run_is_the_plain_ask_tell_loop() {
+    let task = Task::new(&TaskConfig::nav_experiment(1).unwrap()).unwrap();
+    for seed in 0..3 {
+        assert_eq!(defaults::feasible_initial_policy(&task, seed).unwrap(), pre_run_by_hand(&task, seed));
+    }
 }
