@@ -35,7 +35,7 @@ pub fn iteration(iterations: u64, json: bool) -> Result<()> {
     if iterations == 0 {
         bail!("--iterations must be at least 1");
     }
-    let r = cce_rl::bench::iteration(iterations, 0)?;
+    let r = cce_rl::bench::iteration(&cce_rl::defaults::nav_cce(), iterations, 0)?;
     let total = r.sampling + r.rollout + r.update;
     if json {
         let value = serde_json::json!({

@@ -7,7 +7,7 @@
 use cce_core::rng::derive_seed;
 use cce_core::rng::Purpose;
 use cce_core::streams;
-use cce_core::{Cce, DiagGaussian, Evaluation, Executor, Problem};
+use cce_core::{Cce, DiagGaussian, Executor};
 use cce_rl::{defaults, Task, TaskConfig};
 use std::time::Instant;
 
@@ -82,32 +82,15 @@ fn main() -> Result<(), Error> {
     }
     println!("total wall time {:.1} s", started.elapsed().as_secs_f64());
 
-    // One CCE iteration's time split (experiment 1, n = d.cce.n), averaged over 20.
-    let task = Task::new(&TaskConfig::nav_experiment(1)?)?;
-    let params = d.cce.check(&[task.bound()])?;
-    let mut cce = Cce::new(params, DiagGaussian::isotropic(task.architecture().init(0), d.initial_std)?, 5);
-    let (mut ask, mut roll, mut tell) = (0.0, 0.0, 0.0);
-    let reps = 20;
-    for _ in 0..reps {
-        let t = Instant::now();
-        let pop = cce.ask();
-        ask += t.elapsed().as_secs_f64();
-        let t = Instant::now();
-        let seeds: Vec<u64> = (0..pop.len() as u64).collect();
-        let evals: Vec<Evaluation> = task.evaluate_population(&pop, &seeds)?;
-        roll += t.elapsed().as_secs_f64();
-        let t = Instant::now();
-        cce.tell(&pop, &evals)?;
-        tell += t.elapsed().as_secs_f64();
-    }
-    let ms = |s: f64| 1e3 * s / reps as f64;
+    // One CCE iteration's time split (experiment 1, these settings), averaged over 20.
+    let b = cce_rl::bench::iteration(&d, 20, 5)?;
     println!(
         "one iteration (n = {}, M = {}): sampling {:.2} ms, rollout {:.2} ms, update {:.2} ms",
-        d.cce.n,
-        task.trajectories(),
-        ms(ask),
-        ms(roll),
-        ms(tell)
+        b.policies,
+        b.trajectories,
+        1e3 * b.sampling,
+        1e3 * b.rollout,
+        1e3 * b.update
     );
     Ok(())
 }

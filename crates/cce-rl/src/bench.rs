@@ -2,14 +2,16 @@
 //! - [`rollout`]: experiment 1, P random policies (Glorot-uniform 2 x 30 MLPs) x M
 //!   trajectories x N = 30 steps, timed through [`Problem::evaluate_population`] on the
 //!   global rayon pool;
-//! - [`iteration`]: whole CCE iterations on experiment 1 with the defaults of
-//!   [`crate::defaults::nav_cce`], each split into sampling (`ask`), rollout and update
-//!   (`tell`).
+//! - [`iteration`]: whole CCE iterations ([`Executor::step`]) on experiment 1 with the
+//!   defaults of [`crate::defaults::nav_cce`], each split into sampling (`ask`), rollout
+//!   and update (`tell`).
 
-use crate::defaults::nav_cce;
+use crate::defaults::NavCce;
 use crate::task::{Task, TaskConfig, TaskError};
-use cce_core::rng::{derive_seed, Purpose};
-use cce_core::{BoxError, Cce, CceError, DiagGaussian, DistributionError, Population, Problem};
+use cce_core::{
+    BoxError, Cce, CceError, DiagGaussian, DistributionError, Executor, Population, Problem, RunError,
+    StopRules,
+};
 use std::time::Instant;
 
 /// Why a benchmark could not run.
@@ -19,9 +21,12 @@ pub enum BenchError {
     /// The task could not be built.
     #[error(transparent)]
     Task(#[from] TaskError),
-    /// The optimizer rejected its settings or a tell.
+    /// The optimizer rejected its settings.
     #[error(transparent)]
     Cce(#[from] CceError),
+    /// An iteration failed.
+    #[error(transparent)]
+    Run(#[from] RunError),
     /// The initial distribution could not be built.
     #[error(transparent)]
     Distribution(#[from] DistributionError),
@@ -106,34 +111,23 @@ pub struct IterationBench {
     pub threads: usize,
 }
 
-/// Time `iterations` CCE iterations on experiment 1 with [`nav_cce`]'s settings (n = 100,
-/// M = 10, diagonal Gaussian over the 1142 parameters, std 0.5 around a Glorot policy),
-/// after one warm-up iteration; the mean seconds of sampling, rollout and update.
-pub fn iteration(iterations: u64, seed: u64) -> Result<IterationBench, BenchError> {
+/// Time `iterations` CCE iterations ([`Executor::step`]) on experiment 1 with the
+/// given settings (`cce bench`: [`crate::defaults::nav_cce`], n = 100, a diagonal
+/// Gaussian over the 1142 parameters around a Glorot policy), after one warm-up
+/// iteration; the mean seconds of sampling, rollout and update
+/// ([`cce_core::StepTimes`]; the step's fresh evaluation of the mean is left out).
+pub fn iteration(settings: &NavCce, iterations: u64, seed: u64) -> Result<IterationBench, BenchError> {
     let task = Task::new(&TaskConfig::nav_experiment(1)?)?;
-    let defaults = nav_cce();
-    let params = defaults.cce.check(&[task.bound()])?;
+    let params = settings.cce.check(&[task.bound()])?;
     let theta0 = task.architecture().init(seed);
-    let mut cce = Cce::new(params, DiagGaussian::isotropic(theta0, defaults.initial_std)?, seed);
+    let cce = Cce::new(params, DiagGaussian::isotropic(theta0, settings.initial_std)?, seed);
+    let mut run = Executor::new(&task, cce, StopRules::iterations(iterations + 1))?;
+    let mut policies = run.step()?.tell.n; // the warm-up
     let (mut sampling, mut rollout, mut update) = (0.0, 0.0, 0.0);
-    let mut policies = 0;
-    for l in 0..=iterations {
-        let t0 = Instant::now();
-        let population = cce.ask();
-        let t1 = Instant::now();
-        let seeds: Vec<u64> = (0..population.len() as u64)
-            .map(|i| derive_seed(seed, Purpose::Evaluation, cce.iteration(), i))
-            .collect();
-        let evaluations = task.evaluate_population(&population, &seeds).map_err(BenchError::Evaluation)?;
-        let t2 = Instant::now();
-        cce.tell(&population, &evaluations)?;
-        let t3 = Instant::now();
-        if l > 0 {
-            sampling += (t1 - t0).as_secs_f64();
-            rollout += (t2 - t1).as_secs_f64();
-            update += (t3 - t2).as_secs_f64();
-        }
-        policies = population.len();
+    for _ in 0..iterations {
+        policies = run.step()?.tell.n;
+        let t = run.step_times();
+        (sampling, rollout, update) = (sampling + t.ask, rollout + t.evaluate, update + t.tell);
     }
     let k = iterations.max(1) as f64;
     Ok(IterationBench {

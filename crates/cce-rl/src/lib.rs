@@ -17,7 +17,7 @@
 //! - [`task`]: [`TaskConfig`] -> [`Task`], the `Problem` (G, H over M trajectories)
 //!   and an [`EpisodicEnv`]; [`episode`]: the step-wise interface for stochastic
 //!   policies ([`EpisodicEnv`] -> [`Episode`] -> [`Step`]) and its nav and LQR episodes.
-//! - [`defaults`]: CCE hyperparameters for nav; [`bench`](mod@bench): the rollout benchmark.
+//! - [`defaults`]: CCE hyperparameters for nav; [`bench`](mod@bench): the rollout and iteration benchmarks.
 //!
 //! Data flows: `TaskConfig::nav_experiment(1)` -> `Task::new` -> `Executor::new(&task,
 //! Cce, StopRules)`: each population goes through `Task::evaluate_population` ->
