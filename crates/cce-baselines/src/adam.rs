@@ -3,8 +3,12 @@
 //! theta <- theta + lr * m_hat / (sqrt(v_hat) + eps), m_hat = m / (1 - b1^t),
 //! v_hat = v / (1 - b2^t); b1 = 0.9, b2 = 0.999, eps = 1e-8.
 
-/// Adam's state for one parameter vector.
-#[derive(Clone, Debug, PartialEq)]
+use serde::{Deserialize, Serialize};
+
+/// Adam's state for one parameter vector (serialisable: it is part of a saved
+/// PPO-Lagrangian run, [`crate::state`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Adam {
     lr: f64,
     m: Vec<f64>,
@@ -16,6 +20,11 @@ impl Adam {
     /// A fresh optimizer for `n` parameters with learning rate `lr`.
     pub fn new(n: usize, lr: f64) -> Self {
         Self { lr, m: vec![0.0; n], v: vec![0.0; n], t: 0 }
+    }
+
+    /// The lengths of its moments m and v (that of the parameter vector it steps).
+    pub(crate) fn lengths(&self) -> [usize; 2] {
+        [self.m.len(), self.v.len()]
     }
 
     /// One ascent step along the gradient `g`.

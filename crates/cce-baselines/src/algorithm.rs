@@ -1,66 +1,16 @@
 //! One entry point for the CLI: [`Algorithm`], the algorithm choice and the one table
 //! of its names, and an externally tagged enum of the baselines' configs
-//! (`{"cpo": {...}}`, in TOML a `[cpo]` table), dispatching to their `train`.
+//! (`{"cpo": {...}}`, in TOML a `[cpo]` table), dispatching to their `train` and
+//! `resume`.
 
 use crate::cpo::{self, CpoConfig};
 use crate::driver::{Observer, RunSpec, TrainError, TrainResult};
+pub use crate::name::{Algorithm, UnknownAlgorithm};
 use crate::ppo_lagrangian::{self, PpoLagrangianConfig};
+use crate::state::TrainState;
 use crate::trpo::{self, TrpoConfig};
 use crate::EpisodicEnv;
 use serde::{Deserialize, Serialize};
-
-/// Which algorithm runs: CCE or one of the gradient baselines. Its names (serde's,
-/// [`Algorithm::name`], [`std::str::FromStr`]) are those of experiment files, folder
-/// names and the baselines' config sections.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Algorithm {
-    /// Constrained Cross-Entropy (the `[cce]` section).
-    #[default]
-    Cce,
-    /// TRPO on J, or J - c Z with a fixed penalty (the `[trpo]` section).
-    Trpo,
-    /// CPO (the `[cpo]` section).
-    Cpo,
-    /// PPO-Lagrangian (the `[ppo_lagrangian]` section).
-    PpoLagrangian,
-}
-
-impl Algorithm {
-    /// Every algorithm, CCE first.
-    pub const ALL: [Algorithm; 4] =
-        [Algorithm::Cce, Algorithm::Trpo, Algorithm::Cpo, Algorithm::PpoLagrangian];
-
-    /// The name used in experiment files, file and folder names: `cce`, `trpo`, `cpo`,
-    /// `ppo_lagrangian`.
-    pub fn name(self) -> &'static str {
-        match self {
-            Algorithm::Cce => "cce",
-            Algorithm::Trpo => "trpo",
-            Algorithm::Cpo => "cpo",
-            Algorithm::PpoLagrangian => "ppo_lagrangian",
-        }
-    }
-}
-
-impl std::fmt::Display for Algorithm {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-/// An algorithm name that is none of [`Algorithm::ALL`]'s.
-#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-#[error("unknown algorithm {0:?} (cce, trpo, cpo or ppo_lagrangian)")]
-pub struct UnknownAlgorithm(pub String);
-
-impl std::str::FromStr for Algorithm {
-    type Err = UnknownAlgorithm;
-
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        Algorithm::ALL.into_iter().find(|a| a.name() == s).ok_or_else(|| UnknownAlgorithm(s.to_string()))
-    }
-}
 
 /// A gradient baseline and its hyperparameters.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -97,10 +47,24 @@ impl AlgorithmConfig {
         spec: &RunSpec,
         observer: &mut dyn Observer,
     ) -> Result<TrainResult, TrainError> {
+        self.resume(env, spec, None, observer)
+    }
+
+    /// Trains as [`AlgorithmConfig::train`] does, from `state` if given (a [`TrainState`]
+    /// that a run of this config and `spec` reported): the same numbers as if that run
+    /// had not stopped. A state of another algorithm is refused
+    /// ([`crate::state::StateError`]).
+    pub fn resume<E: EpisodicEnv>(
+        &self,
+        env: &E,
+        spec: &RunSpec,
+        state: Option<TrainState>,
+        observer: &mut dyn Observer,
+    ) -> Result<TrainResult, TrainError> {
         match self {
-            Self::Trpo(c) => trpo::train(env, c, spec, observer),
-            Self::Cpo(c) => cpo::train(env, c, spec, observer),
-            Self::PpoLagrangian(c) => ppo_lagrangian::train(env, c, spec, observer),
+            Self::Trpo(c) => trpo::resume(env, c, spec, state, observer),
+            Self::Cpo(c) => cpo::resume(env, c, spec, state, observer),
+            Self::PpoLagrangian(c) => ppo_lagrangian::resume(env, c, spec, state, observer),
         }
     }
 }

@@ -8,9 +8,12 @@
 //! fit the baseline predicts 0.
 
 use nalgebra::{DMatrix, DVector};
+use serde::{Deserialize, Serialize};
 
-/// The linear feature baseline (see the module docs).
-#[derive(Clone, Debug, Default, PartialEq)]
+/// The linear feature baseline (see the module docs); serialisable, as part of a saved
+/// run ([`crate::state`]).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct LinearBaseline {
     coeffs: Option<Vec<f64>>,
 }
@@ -30,6 +33,12 @@ impl LinearBaseline {
     /// An unfitted baseline (predicts 0).
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// A baseline fitted with `coeffs` (for tests of saved states).
+    #[cfg(test)]
+    pub(crate) fn from_coeffs(coeffs: Vec<f64>) -> Self {
+        Self { coeffs: Some(coeffs) }
     }
 
     /// The fitted coefficients, if any.

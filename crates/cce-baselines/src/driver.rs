@@ -3,13 +3,17 @@
 //! The loop (`run`) evaluates the initial policy (iteration 0), then repeats while the budget
 //! allows another batch: sample `batch_trajectories` trajectories, let the algorithm
 //! update the policy, evaluate the new policy on fresh start states, notify the
-//! observer. The x-axis is the cumulative number of batch trajectories (evaluation
-//! episodes are not counted, as for CCE's mean evaluations).
+//! observer with the report and the [`TrainState`] to continue from. The x-axis is the
+//! cumulative number of batch trajectories (evaluation episodes are not counted, as for
+//! CCE's mean evaluations). A run resumed from the state saved after iteration l goes on
+//! with iteration l + 1 exactly as the uninterrupted run does.
 
 use crate::policy::{GaussianMlp, PolicyError};
 use crate::rollout::{evaluate, sample_batch, Means, Trajectory};
+use crate::state::{Carried, StateError, TrainState};
 use crate::EpisodicEnv;
 use cce_core::rng::{stream, Purpose};
+use cce_core::BoxError;
 use serde::Serialize;
 use std::time::Instant;
 
@@ -45,9 +49,20 @@ pub enum TrainError {
         /// The environment's error.
         source: crate::EnvError,
     },
-    /// Building the policy failed (bad initial parameters).
+    /// Building the policy failed (bad initial or saved parameters).
     #[error(transparent)]
     Policy(#[from] PolicyError),
+    /// The observer failed (a full disk, say); training stops there.
+    #[error("observer failed at iteration {iteration}: {source}")]
+    Observer {
+        /// The iteration whose report it failed on (0: the initial evaluation).
+        iteration: u64,
+        /// The observer's error.
+        source: BoxError,
+    },
+    /// The state to resume from does not fit the run.
+    #[error(transparent)]
+    State(#[from] StateError),
 }
 
 /// Builds a [`TrainError::Config`] unless `ok`.
@@ -120,15 +135,18 @@ pub struct IterationReport {
     pub wall_seconds: f64,
 }
 
-/// Receives every iteration's report.
+/// Receives every iteration's report (progress bars, curve writers, checkpointers).
 pub trait Observer {
-    /// Called once per iteration, after the evaluation.
-    fn observe(&mut self, report: &IterationReport);
+    /// Called once per iteration, after the evaluation, with its report and the state to
+    /// continue from; an error stops training ([`TrainError::Observer`]).
+    fn observe(&mut self, report: &IterationReport, state: &TrainState) -> Result<(), BoxError>;
 }
 
+/// A closure of the report alone, which cannot fail (printing, collecting).
 impl<F: FnMut(&IterationReport)> Observer for F {
-    fn observe(&mut self, report: &IterationReport) {
-        self(report)
+    fn observe(&mut self, report: &IterationReport, _: &TrainState) -> Result<(), BoxError> {
+        self(report);
+        Ok(())
     }
 }
 
@@ -137,12 +155,16 @@ impl<F: FnMut(&IterationReport)> Observer for F {
 pub struct TrainResult {
     /// The final policy (its parameters: `policy.params()`).
     pub policy: GaussianMlp,
-    /// Every iteration's report, iteration 0 first.
+    /// Every iteration's report, iteration 0 first (of this part of the run, when
+    /// resumed: the iterations after the saved state's).
     pub history: Vec<IterationReport>,
+    /// The state after the last iteration (to continue with a larger budget).
+    pub state: TrainState,
 }
 
 impl TrainResult {
-    /// The last report.
+    /// The last report. Panics if there is none, which only a resumed run with no
+    /// budget left has.
     pub fn last(&self) -> &IterationReport {
         &self.history[self.history.len() - 1]
     }
@@ -189,48 +211,76 @@ impl LoopParams {
         };
         Ok(if self.output_bias { policy } else { policy.without_output_bias() })
     }
+
+    /// The policy of saved parameters, its output bias held as in `initial_policy`.
+    fn saved_policy(&self, params: Vec<f64>) -> Result<GaussianMlp, TrainError> {
+        let policy = GaussianMlp::new(self.sizes.clone(), params)?;
+        Ok(if self.output_bias { policy } else { policy.without_output_bias() })
+    }
 }
 
-/// The shared training loop (module docs). `update` maps the current policy, the
-/// iteration's batch and the iteration number to the next policy.
-pub(crate) fn run<E, U>(
+/// The shared training loop (module docs), from `resume` or afresh (the initial policy
+/// and the algorithm's `fresh` state). `update` maps the algorithm's state, the current
+/// policy, the iteration's batch and the iteration number to the next policy.
+pub(crate) fn run<E, S, U>(
     env: &E,
     spec: &RunSpec,
     params: &LoopParams,
+    resume: Option<TrainState>,
+    fresh: S,
     observer: &mut dyn Observer,
     mut update: U,
 ) -> Result<TrainResult, TrainError>
 where
     E: EpisodicEnv,
-    U: FnMut(&GaussianMlp, &[Trajectory], u64) -> (GaussianMlp, StepInfo),
+    S: Carried,
+    U: FnMut(&mut S, &GaussianMlp, &[Trajectory], u64) -> (GaussianMlp, StepInfo),
 {
     let start = Instant::now();
-    let mut policy = params.initial_policy(spec)?;
+    let wall_before = resume.as_ref().map_or(0.0, |s| s.wall_seconds);
     let batch_size = params.batch_trajectories as u64;
     let mut history = Vec::new();
     let env_error = |iteration| move |source| TrainError::Env { iteration, source };
-    let mut report = |policy: &GaussianMlp, iteration, trajectories, batch, step| -> Result<(), TrainError> {
+    let mut report = |policy: &GaussianMlp,
+                      carried: &S,
+                      iteration,
+                      trajectories,
+                      batch,
+                      step|
+     -> Result<TrainState, TrainError> {
         let (sampled, mean) = evaluate(env, policy, spec.seed, iteration, params.eval_episodes)
             .map_err(env_error(iteration))?;
-        let wall_seconds = start.elapsed().as_secs_f64();
+        let wall_seconds = wall_before + start.elapsed().as_secs_f64();
         let max_std = policy.log_std().iter().fold(f64::NEG_INFINITY, |m, &l| m.max(l.exp()));
         let r =
             IterationReport { iteration, trajectories, sampled, mean, batch, step, max_std, wall_seconds };
-        observer.observe(&r);
+        let params = policy.params().to_vec();
+        let state =
+            TrainState { iteration, trajectories, wall_seconds, params, algorithm: carried.clone().into() };
+        observer.observe(&r, &state).map_err(|source| TrainError::Observer { iteration, source })?;
         history.push(r);
-        Ok(())
+        Ok(state)
     };
-    let none = StepInfo { kl: 0.0, accepted: false, multiplier: 0.0, case: 0 };
-    report(&policy, 0, 0, None, none)?;
-    let (mut iteration, mut trajectories) = (0, 0);
-    while trajectories + batch_size <= spec.budget_trajectories {
-        iteration += 1;
+    let (mut policy, mut carried, mut last) = match resume {
+        Some(saved) => {
+            let policy = params.saved_policy(saved.params.clone())?;
+            (policy, S::restore(saved.algorithm.clone(), &params.sizes)?, saved)
+        }
+        None => {
+            let policy = params.initial_policy(spec)?;
+            let none = StepInfo { kl: 0.0, accepted: false, multiplier: 0.0, case: 0 };
+            let last = report(&policy, &fresh, 0, 0, None, none)?;
+            (policy, fresh, last)
+        }
+    };
+    while last.trajectories + batch_size <= spec.budget_trajectories {
+        let iteration = last.iteration + 1;
         let batch = sample_batch(env, &policy, spec.seed, iteration, params.batch_trajectories)
             .map_err(env_error(iteration))?;
-        trajectories += batch_size;
-        let (next, step) = update(&policy, &batch, iteration);
+        let (next, step) = update(&mut carried, &policy, &batch, iteration);
         policy = next;
-        report(&policy, iteration, trajectories, Some(Means::of(&batch)), step)?;
+        let trajectories = last.trajectories + batch_size;
+        last = report(&policy, &carried, iteration, trajectories, Some(Means::of(&batch)), step)?;
     }
-    Ok(TrainResult { policy, history })
+    Ok(TrainResult { policy, history, state: last })
 }

@@ -18,8 +18,9 @@
 //! - One file per algorithm: [`trpo`], [`cpo`], [`ppo_lagrangian`], each with its
 //!   serde config; [`algorithm::AlgorithmConfig`] dispatches to them, [`Algorithm`]
 //!   names them (and CCE).
-//! - [`driver`]: the loop they share, [`RunSpec`] in, [`IterationReport`]s to an
-//!   [`Observer`], [`TrainResult`] out.
+//! - [`driver`]: the loop they share, [`RunSpec`] in, [`IterationReport`]s and
+//!   [`TrainState`]s to an [`Observer`], [`TrainResult`] out; [`state`]: what a run
+//!   carries between iterations, serialisable, which `resume` continues from.
 //!
 //! Data flows: `*Config::check(env)` (CPO, PPO-Lagrangian: `check(env, d)`, d from [`RunSpec::bound`]) -> `train(env, config, spec, observer)`: per
 //! iteration [`rollout::sample_batch`] -> the algorithm's `update` (advantages,
@@ -58,10 +59,12 @@ pub mod cpo;
 pub mod driver;
 pub mod lagrange;
 pub mod line_search;
+mod name;
 pub mod policy;
 pub mod ppo_lagrangian;
 pub mod returns;
 pub mod rollout;
+pub mod state;
 pub mod surrogate;
 pub mod toy;
 pub mod trpo;
@@ -70,3 +73,4 @@ pub use algorithm::{Algorithm, AlgorithmConfig, UnknownAlgorithm};
 pub use cce_rl::episode::{EnvError, Episode, EpisodicEnv, Step};
 pub use driver::{IterationReport, Observer, RunSpec, StepInfo, TrainError, TrainResult};
 pub use policy::{Fisher, GaussianMlp};
+pub use state::{AlgorithmState, TrainState};

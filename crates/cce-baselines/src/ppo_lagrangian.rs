@@ -23,6 +23,8 @@ use crate::driver::{self, require, LoopParams, Observer, RunSpec, StepInfo, Trai
 use crate::lagrange::update_multiplier;
 use crate::policy::GaussianMlp;
 use crate::rollout::{batch_actions, batch_advantages, batch_observations, standardize, Trajectory};
+pub use crate::state::PpoLagrangianState;
+use crate::state::TrainState;
 use crate::EpisodicEnv;
 use cce_core::rng::{stream, Purpose};
 use rand::seq::SliceRandom;
@@ -131,16 +133,6 @@ impl PpoLagrangianConfig {
     }
 }
 
-/// What PPO-Lagrangian carries between iterations.
-#[derive(Clone, Debug)]
-pub struct PpoLagrangianState {
-    /// The multiplier lambda.
-    pub lambda: f64,
-    adam: Adam,
-    reward_baseline: LinearBaseline,
-    cost_baseline: LinearBaseline,
-}
-
 /// Trains a Gaussian MLP policy with PPO-Lagrangian on `env`.
 pub fn train<E: EpisodicEnv>(
     env: &E,
@@ -148,16 +140,28 @@ pub fn train<E: EpisodicEnv>(
     spec: &RunSpec,
     observer: &mut dyn Observer,
 ) -> Result<TrainResult, TrainError> {
+    resume(env, config, spec, None, observer)
+}
+
+/// Trains as [`train`] does, from `state` if given (a [`TrainState`] that a run of the
+/// same config and spec reported): the same numbers as if that run had not stopped.
+pub fn resume<E: EpisodicEnv>(
+    env: &E,
+    config: &PpoLagrangianConfig,
+    spec: &RunSpec,
+    state: Option<TrainState>,
+    observer: &mut dyn Observer,
+) -> Result<TrainResult, TrainError> {
     let params = config.check(env, spec.bound)?;
     let n_params = crate::policy::param_count(&params.lp.sizes);
-    let mut state = PpoLagrangianState {
+    let fresh = PpoLagrangianState {
         lambda: config.lambda_init,
         adam: Adam::new(n_params, config.learning_rate),
         reward_baseline: LinearBaseline::new(),
         cost_baseline: LinearBaseline::new(),
     };
-    driver::run(env, spec, &params.lp, observer, |policy, batch, iteration| {
-        update(&params, &mut state, policy, batch, spec.seed, iteration)
+    driver::run(env, spec, &params.lp, state, fresh, observer, |s, policy, batch, iteration| {
+        update(&params, s, policy, batch, spec.seed, iteration)
     })
 }
 

@@ -17,6 +17,8 @@ use crate::driver::{self, require, LoopParams, Observer, RunSpec, StepInfo, Trai
 use crate::line_search::{backtrack, within_trust_region};
 use crate::policy::GaussianMlp;
 use crate::rollout::{batch_actions, batch_advantages, batch_observations, standardize, Trajectory};
+use crate::state::TrainState;
+pub use crate::state::TrpoState;
 use crate::surrogate::{surrogate_grad_at, surrogate_of};
 use crate::EpisodicEnv;
 use serde::{Deserialize, Serialize};
@@ -118,10 +120,21 @@ pub fn train<E: EpisodicEnv>(
     spec: &RunSpec,
     observer: &mut dyn Observer,
 ) -> Result<TrainResult, TrainError> {
+    resume(env, config, spec, None, observer)
+}
+
+/// Trains as [`train`] does, from `state` if given (a [`TrainState`] that a run of the
+/// same config and spec reported): the same numbers as if that run had not stopped.
+pub fn resume<E: EpisodicEnv>(
+    env: &E,
+    config: &TrpoConfig,
+    spec: &RunSpec,
+    state: Option<TrainState>,
+    observer: &mut dyn Observer,
+) -> Result<TrainResult, TrainError> {
     let params = config.check(env)?;
-    let mut baseline = LinearBaseline::new();
-    driver::run(env, spec, &params.lp, observer, |policy, batch, _| {
-        update(&params, &mut baseline, policy, batch)
+    driver::run(env, spec, &params.lp, state, TrpoState::default(), observer, |s, policy, batch, _| {
+        update(&params, &mut s.baseline, policy, batch)
     })
 }
 
