@@ -95,7 +95,8 @@ pub struct RunSpec {
     /// Stop once another batch would exceed this many simulated batch trajectories.
     pub budget_trajectories: u64,
     /// Start from these flat policy parameters (layout in [`crate::policy`]) instead
-    /// of a fresh initialisation (e.g. the paper's runs from a feasible policy).
+    /// of a fresh initialisation (e.g. the paper's runs from a feasible policy); unused
+    /// when resuming, where the policy is the saved state's.
     pub initial_params: Option<Vec<f64>>,
 }
 

@@ -2,7 +2,7 @@
 //! observer that records the curve, moves the progress bar and checkpoints, then the
 //! final estimates, the certificate and the seed's summary entry and policies.
 
-use crate::checkpoint::{Checkpoint, Checkpointing, Current};
+use crate::checkpoint::{Checkpointing, Current};
 use crate::curves::CurveRow;
 use crate::estimate::estimate;
 use crate::experiment::Experiment;
@@ -26,7 +26,7 @@ const FINAL_EVAL_STREAM: u64 = cce_core::streams::FINAL_EVALUATION;
 pub fn run_seed<D: ExpFamily>(
     exp: &Experiment,
     seed: u64,
-    current: Option<Current<D>>,
+    current: Option<Current<RunState<D>>>,
     make: &impl Fn(Vec<f64>, f64) -> Result<D, cce_core::DistributionError>,
     checkpointing: Checkpointing,
     quiet: bool,
@@ -56,7 +56,8 @@ pub fn run_seed<D: ExpFamily>(
         by_trajectories,
         rows: &mut rows,
         progress: &progress,
-        checkpoint: checkpointing.every.map(|every| (checkpointing, every, &initial)),
+        checkpointing,
+        initial: &initial,
     };
     let result = executor.observe(recorder).run().with_context(|| format!("seed {seed}"))?;
     progress.finish_and_clear();
@@ -105,7 +106,8 @@ struct Recorder<'a> {
     by_trajectories: bool,
     rows: &'a mut Vec<CurveRow>,
     progress: &'a ProgressBar,
-    checkpoint: Option<(Checkpointing<'a>, u64, &'a PolicyEstimate)>,
+    checkpointing: Checkpointing<'a>,
+    initial: &'a PolicyEstimate,
 }
 
 impl<D: ExpFamily> Observer<D> for Recorder<'_> {
@@ -123,18 +125,13 @@ impl<D: ExpFamily> Observer<D> for Recorder<'_> {
             row.constraint
         ));
         self.rows.push(row);
-        if let Some((checkpointing, every, initial)) = self.checkpoint {
-            if report.tell.iteration % every == 0 {
-                let current = Current {
-                    seed: self.seed,
-                    initial: Cow::Borrowed(initial),
-                    state: Cow::Borrowed(state),
-                    rows: Cow::Borrowed(&self.rows[..]),
-                };
-                let checkpoint =
-                    Checkpoint { completed: Cow::Borrowed(checkpointing.completed), current: Some(current) };
-                checkpoint.write(checkpointing.path)?;
-            }
+        if self.checkpointing.due(report.tell.iteration) {
+            self.checkpointing.write(Current {
+                seed: self.seed,
+                initial: Cow::Borrowed(self.initial),
+                state: Cow::Borrowed(state),
+                rows: Cow::Borrowed(&self.rows[..]),
+            })?;
         }
         Ok(())
     }

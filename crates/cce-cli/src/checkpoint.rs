@@ -1,46 +1,51 @@
 //! `checkpoint.json`: the finished seeds and, mid-seed, the state of the seed that runs,
 //! so that `cce resume` continues where a run stopped and ends with the same numbers.
-//! One type serves both ways: borrowing what it saves when written (the state is not
-//! copied every K iterations), owning it when read.
+//! The seed's state is its algorithm's: CCE's run loop state (`cce_core::RunState`) or
+//! a gradient baseline's (`cce_baselines::TrainState`); one checkpoint type, generic in
+//! it, and one writer ([`Checkpointing::write`]) serve both. One type serves both ways:
+//! borrowing what it saves when written (the state is not copied every K iterations),
+//! owning it when read.
 
 use crate::curves::CurveRow;
 use crate::files::{read_json, write_json};
 use crate::schema::{PolicyEstimate, SeedResult};
 use anyhow::{Context, Result};
-use cce_core::{ExpFamily, RunState};
+use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use std::borrow::Cow;
 use std::path::Path;
 
-/// `checkpoint.json`.
+/// `checkpoint.json`, with the state `S` of a seed that runs.
 #[derive(Serialize, Deserialize)]
-#[serde(bound = "")]
-pub struct Checkpoint<'a, D: ExpFamily> {
+#[serde(bound(serialize = "S: Serialize", deserialize = "S: DeserializeOwned"))]
+pub struct Checkpoint<'a, S: Clone> {
     /// The finished seeds.
     pub completed: Cow<'a, [SeedResult]>,
     /// The seed that runs, if one does.
-    pub current: Option<Current<'a, D>>,
+    pub current: Option<Current<'a, S>>,
 }
 
 /// The seed that runs, as far as it got.
 #[derive(Serialize, Deserialize)]
-#[serde(bound = "")]
-pub struct Current<'a, D: ExpFamily> {
+#[serde(bound(serialize = "S: Serialize", deserialize = "S: DeserializeOwned"))]
+pub struct Current<'a, S: Clone> {
     /// Its seed.
     pub seed: u64,
     /// Its initial policy's estimate.
     pub initial: Cow<'a, PolicyEstimate>,
-    /// The optimizer and run loop's state.
-    pub state: Cow<'a, RunState<D>>,
+    /// The algorithm's state: the optimizer and run loop's (CCE), or the training
+    /// loop's (a gradient baseline).
+    pub state: Cow<'a, S>,
     /// Its curve so far.
     pub rows: Cow<'a, [CurveRow]>,
 }
 
-impl<D: ExpFamily> Checkpoint<'_, D> {
+impl<S: Clone + Serialize + DeserializeOwned> Checkpoint<'_, S> {
     /// The checkpoint at `path`, or an empty one if there is none.
     pub fn read(path: &Path) -> Result<Self> {
         if path.exists() {
-            read_json(path).context("the checkpoint does not match this experiment's distribution")
+            read_json(path)
+                .context("the checkpoint does not match this experiment's algorithm or distribution")
         } else {
             Ok(Checkpoint { completed: Cow::Owned(Vec::new()), current: None })
         }
@@ -61,4 +66,17 @@ pub struct Checkpointing<'a> {
     pub every: Option<u64>,
     /// The seeds finished before.
     pub completed: &'a [SeedResult],
+}
+
+impl Checkpointing<'_> {
+    /// Whether a seed checkpoints after `iteration` (a positive multiple of K).
+    pub fn due(&self, iteration: u64) -> bool {
+        self.every.is_some_and(|every| iteration > 0 && iteration % every == 0)
+    }
+
+    /// Write the checkpoint: the seeds finished before, and `current`.
+    pub fn write<S: Clone + Serialize + DeserializeOwned>(&self, current: Current<'_, S>) -> Result<()> {
+        let checkpoint = Checkpoint { completed: Cow::Borrowed(self.completed), current: Some(current) };
+        checkpoint.write(self.path)
+    }
 }

@@ -7,14 +7,17 @@
 //! produces the same numbers as an uninterrupted one (only wall times differ), because
 //! every random stream is named by (seed, purpose, iteration, index).
 
-use crate::checkpoint::{Checkpoint, Checkpointing};
+use crate::checkpoint::{Checkpoint, Checkpointing, Current};
 use crate::experiment::{self, Covariance, Experiment, ExperimentConfig};
 use crate::plots::plot_run;
 use crate::progress::report_seed;
 use crate::schema::{write_results, SeedResult};
 use crate::{cce_seed, files, gradient};
 use anyhow::{bail, Context, Result};
-use cce_core::{CmaGaussian, DiagGaussian, ExpFamily, FullGaussian, SepCmaGaussian};
+use cce_baselines::TrainState;
+use cce_core::{CmaGaussian, DiagGaussian, ExpFamily, FullGaussian, RunState, SepCmaGaussian};
+use serde::de::DeserializeOwned;
+use serde::Serialize;
 use std::borrow::Cow;
 use std::path::{Path, PathBuf};
 
@@ -111,50 +114,69 @@ pub fn resume(dir: &Path, options: &RunOptions) -> Result<()> {
 /// Run (or continue) every seed of `exp` in `dir`, then write the results files.
 /// Returns the per-seed results in the order of the experiment's seeds.
 pub fn run_in(exp: &Experiment, dir: &Path, options: &RunOptions) -> Result<Vec<SeedResult>> {
-    let d = exp.task.architecture().param_count();
-    let results = match exp.config.init.covariance {
-        Covariance::Diag => run_seeds(exp, dir, options, DiagGaussian::isotropic)?,
-        Covariance::Full => {
-            run_seeds(exp, dir, options, |mean, std| FullGaussian::from_std(mean, &vec![std; d]))?
-        }
-        Covariance::Cma => {
-            run_seeds(exp, dir, options, |mean, std| CmaGaussian::from_std(mean, &vec![std; d]))?
-        }
-        Covariance::SepCma => {
-            run_seeds(exp, dir, options, |mean, std| SepCmaGaussian::from_std(mean, &vec![std; d]))?
-        }
+    let results = match &exp.baseline {
+        Some(baseline) => run_seeds::<TrainState>(exp, dir, options, |seed, current, checkpointing| {
+            gradient::run_seed(exp, baseline, seed, current, checkpointing, options.quiet)
+        })?,
+        None => run_cce_seeds(exp, dir, options)?,
     };
     write_results(exp, dir, &results)?;
     Ok(results)
 }
 
-fn run_seeds<D: ExpFamily>(
+/// [`run_seeds`] for CCE, with the distribution `[init] covariance` names.
+fn run_cce_seeds(exp: &Experiment, dir: &Path, options: &RunOptions) -> Result<Vec<SeedResult>> {
+    let d = exp.task.architecture().param_count();
+    match exp.config.init.covariance {
+        Covariance::Diag => cce_seeds(exp, dir, options, DiagGaussian::isotropic),
+        Covariance::Full => {
+            cce_seeds(exp, dir, options, |mean, std| FullGaussian::from_std(mean, &vec![std; d]))
+        }
+        Covariance::Cma => {
+            cce_seeds(exp, dir, options, |mean, std| CmaGaussian::from_std(mean, &vec![std; d]))
+        }
+        Covariance::SepCma => {
+            cce_seeds(exp, dir, options, |mean, std| SepCmaGaussian::from_std(mean, &vec![std; d]))
+        }
+    }
+}
+
+fn cce_seeds<D: ExpFamily>(
     exp: &Experiment,
     dir: &Path,
     options: &RunOptions,
     make: impl Fn(Vec<f64>, f64) -> Result<D, cce_core::DistributionError>,
 ) -> Result<Vec<SeedResult>> {
+    run_seeds::<RunState<D>>(exp, dir, options, |seed, current, checkpointing| {
+        cce_seed::run_seed(exp, seed, current, &make, checkpointing, options.quiet)
+    })
+}
+
+/// Run the seeds not finished in `dir/checkpoint.json`, each by `run_seed` (continued
+/// from the checkpoint's state `S` for the seed that was running), checkpointing after
+/// each; the results in the experiment's order of seeds.
+fn run_seeds<S: Clone + Serialize + DeserializeOwned>(
+    exp: &Experiment,
+    dir: &Path,
+    options: &RunOptions,
+    mut run_seed: impl FnMut(u64, Option<Current<S>>, Checkpointing) -> Result<SeedResult>,
+) -> Result<Vec<SeedResult>> {
     let path = dir.join("checkpoint.json");
-    let mut checkpoint = Checkpoint::<D>::read(&path)?;
+    let mut checkpoint = Checkpoint::<S>::read(&path)?;
     let seeds = exp.config.seeds.clone().unwrap_or_default();
     for &seed in &seeds {
         if checkpoint.completed.iter().any(|r| r.summary.seed == seed) {
             continue;
         }
         let current = checkpoint.current.take().filter(|c| c.seed == seed);
-        let result = match &exp.baseline {
-            Some(baseline) => gradient::run_seed(exp, baseline, seed, options.quiet)?,
-            None => {
-                let every = options.checkpoint_every;
-                let checkpointing = Checkpointing { path: &path, every, completed: &checkpoint.completed };
-                cce_seed::run_seed(exp, seed, current, &make, checkpointing, options.quiet)?
-            }
-        };
+        let every = options.checkpoint_every;
+        let checkpointing = Checkpointing { path: &path, every, completed: &checkpoint.completed };
+        let result = run_seed(seed, current, checkpointing)?;
         if !options.quiet {
             report_seed(exp, &result.summary);
         }
         checkpoint.completed.to_mut().push(result);
-        Checkpoint::<D> { completed: Cow::Borrowed(&checkpoint.completed[..]), current: None }
+        Checkpoint::<S> { completed: Cow::Borrowed(&checkpoint.completed[..]), current: None }
             .write(&path)?;
     }
     let mut results = Vec::new();

@@ -1,6 +1,7 @@
 //! CLI tests with tiny budgets: every built-in experiment runs and writes consistent
 //! outputs; bad input fails clearly and leaves nothing behind; a run killed with
-//! SIGKILL and resumed ends with the same numbers as an uninterrupted one.
+//! SIGKILL and resumed (CCE's, and each gradient baseline's) ends with the same numbers
+//! as an uninterrupted one.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -276,36 +277,23 @@ fn checkpoint_rows(path: &Path) -> usize {
     done + v["current"]["rows"].as_array().map_or(0, Vec::len)
 }
 
-#[test]
-fn killed_and_resumed_runs_end_identical() {
-    let dir = scratch("resume");
-    let file = tiny("nav-exp1", &dir, 60, 40);
+/// Runs `file` uninterrupted into `dir/reference`, then again, killed with SIGKILL once
+/// its checkpoint holds each of `kill_rows` curve rows, and resumed: every resumed run
+/// ends with the reference's curves and summary (but wall times) and policies, byte for
+/// byte. Returns how many runs were killed before they finished, and how many of those
+/// in the middle of a seed (the checkpoint holding a seed's state).
+fn kill_and_resume(dir: &Path, file: &Path, kill_rows: &[usize]) -> (usize, usize) {
     let reference = dir.join("reference");
-    run_ok(&[
-        "run",
-        file.to_str().unwrap(),
-        "--out",
-        reference.to_str().unwrap(),
-        "-q",
-        "--checkpoint-every",
-        "1",
-    ]);
-    let mut interrupted = 0;
-    // Kill points: once the checkpoint holds this many curve rows (2 seeds x 40).
-    for (i, rows) in [2usize, 25, 41, 70].into_iter().enumerate() {
+    let run = |out: &Path| {
+        let args =
+            ["run", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "-q", "--checkpoint-every", "1"];
+        cce().args(args).spawn().unwrap()
+    };
+    assert!(run(&reference).wait().unwrap().success());
+    let (mut interrupted, mut mid_seed) = (0, 0);
+    for (i, &rows) in kill_rows.iter().enumerate() {
         let out = dir.join(format!("killed-{i}"));
-        let mut child = cce()
-            .args([
-                "run",
-                file.to_str().unwrap(),
-                "--out",
-                out.to_str().unwrap(),
-                "-q",
-                "--checkpoint-every",
-                "1",
-            ])
-            .spawn()
-            .unwrap();
+        let mut child = run(&out);
         let started = std::time::Instant::now();
         while checkpoint_rows(&out.join("checkpoint.json")) < rows
             && child.try_wait().unwrap().is_none()
@@ -328,6 +316,10 @@ fn killed_and_resumed_runs_end_identical() {
                 _ => {}
             }
         }
+        let checkpoint = out.join("checkpoint.json");
+        if checkpoint.exists() && !json(&checkpoint)["current"].is_null() {
+            mid_seed += 1;
+        }
         run_ok(&["resume", out.to_str().unwrap(), "-q"]);
         assert_eq!(
             without_wall_time(&out.join("curves.csv")),
@@ -345,7 +337,41 @@ fn killed_and_resumed_runs_end_identical() {
             );
         }
     }
+    (interrupted, mid_seed)
+}
+
+#[test]
+fn killed_and_resumed_runs_end_identical() {
+    let dir = scratch("resume");
+    let file = tiny("nav-exp1", &dir, 60, 40);
+    // Kill points: once the checkpoint holds this many curve rows (2 seeds x 40).
+    let (interrupted, _) = kill_and_resume(&dir, &file, &[2, 25, 41, 70]);
     assert!(interrupted >= 3, "only {interrupted} of 4 runs were killed mid-run");
+}
+
+/// The gradient baselines checkpoint mid-seed too (policy, baselines, multiplier, Adam
+/// moments), and a killed baseline resumes mid-seed with the same numbers.
+#[test]
+fn killed_and_resumed_baselines_end_identical() {
+    let dir = scratch("resume-baselines");
+    let text = std::fs::read_to_string(tiny("nav-exp4", &dir, 20, 3)).unwrap();
+    for (algorithm, extra) in [
+        ("trpo", "[trpo]\npenalty = 100.0\nbatch_trajectories = 25\n"),
+        ("cpo", "[cpo]\nbatch_trajectories = 25\n"),
+        ("ppo_lagrangian", "[ppo_lagrangian]\nbatch_trajectories = 25\n"),
+    ] {
+        let mut doc: toml::Table = text.parse().unwrap();
+        doc["algorithm"] = algorithm.into();
+        // 40 iterations per seed.
+        doc["stop"] = toml::Value::Table(toml::toml! { max_trajectories = 1000 });
+        let file = dir.join(format!("{algorithm}.toml"));
+        std::fs::write(&file, format!("{}\n{extra}", toml::to_string(&doc).unwrap())).unwrap();
+        let sub = dir.join(algorithm);
+        std::fs::create_dir_all(&sub).unwrap();
+        // Kill points in rows (2 seeds x 40): in seed 0, just into seed 1, late in seed 1.
+        let (interrupted, mid_seed) = kill_and_resume(&sub, &file, &[3, 20, 45, 70]);
+        assert!(interrupted >= 3 && mid_seed >= 2, "{algorithm}: {interrupted} killed, {mid_seed} mid-seed");
+    }
 }
 
 #[test]
