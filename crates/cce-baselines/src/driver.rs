@@ -12,7 +12,6 @@ use crate::policy::{GaussianMlp, PolicyError};
 use crate::rollout::{evaluate, sample_batch, Means, Trajectory};
 use crate::state::{Carried, StateError, TrainState};
 use crate::EpisodicEnv;
-use cce_core::rng::{stream, Purpose};
 use cce_core::BoxError;
 use serde::Serialize;
 use std::time::Instant;
@@ -200,15 +199,12 @@ impl LoopParams {
         Ok(Self { sizes, init_log_std, output_bias, batch_trajectories, eval_episodes })
     }
 
-    /// The initial policy: `spec.initial_params`, or a fresh one from its own stream;
-    /// without `output_bias`, its output bias is held at 0.
+    /// The initial policy: `spec.initial_params`, or a fresh one whose mean network is
+    /// CCE's initial MLP for the seed; without `output_bias`, its output bias is held at 0.
     pub(crate) fn initial_policy(&self, spec: &RunSpec) -> Result<GaussianMlp, TrainError> {
         let policy = match &spec.initial_params {
             Some(p) => GaussianMlp::new(self.sizes.clone(), p.clone())?,
-            None => {
-                let mut rng = stream(spec.seed, Purpose::User, u64::MAX, 0);
-                GaussianMlp::init(self.sizes.clone(), self.init_log_std, &mut rng)?
-            }
+            None => GaussianMlp::init(self.sizes.clone(), self.init_log_std, spec.seed)?,
         };
         Ok(if self.output_bias { policy } else { policy.without_output_bias() })
     }

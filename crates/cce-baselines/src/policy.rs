@@ -33,6 +33,7 @@
 //! versions, and the row-by-row functions ([`GaussianMlp::mean`],
 //! [`GaussianMlp::log_prob`], ...), give the same bits.
 
+use cce_rl::Architecture;
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
@@ -83,10 +84,10 @@ pub struct GaussianMlp {
 }
 
 /// The number of parameters for layer sizes `sizes` (input, hidden..., output): the
-/// weights and biases of every layer plus one log std per output.
+/// mean network's, laid out as cce-rl's MLP ([`Architecture`]), plus one log std per output.
 pub fn param_count(sizes: &[usize]) -> usize {
-    let layers: usize = sizes.windows(2).map(|w| w[1] * w[0] + w[1]).sum();
-    layers + sizes.last().copied().unwrap_or(0)
+    let outputs = sizes.last().copied().unwrap_or(0);
+    Architecture::Mlp { sizes: sizes.to_vec() }.param_count() + outputs
 }
 
 mod batch;
@@ -138,20 +139,15 @@ impl GaussianMlp {
         }
     }
 
-    /// A freshly initialised policy: Glorot-uniform weights (U[-l, l],
-    /// l = sqrt(6 / (in + out)), as rllab), zero biases, log std `log_std` everywhere.
-    pub fn init<R: Rng>(sizes: Vec<usize>, log_std: f64, rng: &mut R) -> Result<Self, PolicyError> {
+    /// A freshly initialised policy: its mean network is CCE's initial MLP for `seed`
+    /// (cce-rl's [`Architecture::init`]: Glorot-uniform weights, as rllab, zero biases),
+    /// and its log std is `log_std` everywhere.
+    pub fn init(sizes: Vec<usize>, log_std: f64, seed: u64) -> Result<Self, PolicyError> {
         if sizes.len() < 2 || sizes.contains(&0) {
             return Err(PolicyError::EmptyLayer { sizes });
         }
-        let mut params = Vec::with_capacity(param_count(&sizes));
-        for w in sizes.windows(2) {
-            let limit = (6.0 / (w[0] + w[1]) as f64).sqrt();
-            params.extend((0..w[0] * w[1]).map(|_| rng.random_range(-limit..=limit)));
-            params.extend(std::iter::repeat_n(0.0, w[1]));
-        }
-        params.extend(std::iter::repeat_n(log_std, sizes[sizes.len() - 1]));
-        Self::new(sizes, params)
+        let mean_params = Architecture::Mlp { sizes: sizes.clone() }.init(seed);
+        Self::from_mean_params(sizes, &mean_params, log_std)
     }
 
     /// A policy whose mean network has the flat parameters `mean_params` (every
@@ -456,8 +452,7 @@ mod tests {
     use cce_core::rng::{stream, Purpose};
 
     fn tiny() -> GaussianMlp {
-        let mut rng = stream(1, Purpose::User, 0, 0);
-        let p = GaussianMlp::init(vec![3, 4, 5, 2], 0.0, &mut rng).unwrap();
+        let p = GaussianMlp::init(vec![3, 4, 5, 2], 0.0, 1).unwrap();
         // Non-trivial biases and log stds so every term of the gradient matters.
         let params: Vec<f64> =
             p.params().iter().enumerate().map(|(i, x)| x + 0.1 * ((i as f64) * 0.7).sin()).collect();
@@ -473,8 +468,12 @@ mod tests {
     #[test]
     fn param_count_matches_nav() {
         assert_eq!(param_count(&[4, 30, 30, 2]), 4 * 30 + 30 + 30 * 30 + 30 + 30 * 2 + 2 + 2);
-        let rng = &mut stream(0, Purpose::User, 0, 0);
-        assert_eq!(GaussianMlp::init(vec![4, 30, 30, 2], 0.0, rng).unwrap().params().len(), 1144);
+        let p = GaussianMlp::init(vec![4, 30, 30, 2], -0.5, 7).unwrap();
+        assert_eq!(p.params().len(), 1144);
+        // The mean network is CCE's initial policy for the same seed; then the log stds.
+        let theta = Architecture::mlp(4, &[30, 30], 2).init(7);
+        assert_eq!(&p.params()[..1142], &theta[..]);
+        assert_eq!(p.log_std(), &[-0.5, -0.5]);
     }
 
     #[test]

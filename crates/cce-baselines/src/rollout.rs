@@ -10,7 +10,7 @@
 //! | action noise of batch trajectory i, l | `stream(Sample, l, i)`       |
 //! | start state of evaluation episode i   | `derive_seed(MeanEvaluation, l, i)` |
 //! | action noise of evaluation episode i  | `stream(User, l, i)`         |
-//! | initial policy parameters             | `stream(User, u64::MAX, 0)`  |
+//! | a fresh initial policy                | CCE's: `Architecture::init(seed)` (cce-rl) |
 //! | PPO minibatch shuffles, epoch e       | `stream(User, u64::MAX - 1 - l, e)` |
 //!
 //! Batch trajectories are rolled out in parallel (rayon) and collected in index order.

@@ -67,11 +67,10 @@ pub fn surrogate_grad_at(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use cce_core::rng::{stream, Purpose};
 
     #[test]
     fn gradient_is_the_derivative_of_the_surrogate() {
-        let p = GaussianMlp::init(vec![2, 3, 1], -0.3, &mut stream(5, Purpose::User, 0, 0)).unwrap();
+        let p = GaussianMlp::init(vec![2, 3, 1], -0.3, 5).unwrap();
         let obs = [0.1, 0.2, -0.5, 1.0, 0.7, -0.3];
         let act = [0.4, -1.0, 0.2];
         let adv = [1.0, -2.0, 0.5];

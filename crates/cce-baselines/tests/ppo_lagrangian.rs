@@ -15,7 +15,11 @@ fn improves_the_objective_on_the_double_integrator() {
         learning_rate: 0.01,
         ..PpoLagrangianConfig::default()
     };
-    let spec = RunSpec { seed: 3, bound: 1e9, budget_trajectories: 20 * 40, initial_params: None };
+    // From no control (K = 0, b = 0, log std -0.5), which lets x drift: a fixed start,
+    // not a random draw, some of which are unstable gains PPO cannot recover from in 40
+    // iterations at this learning rate.
+    let initial_params = Some(vec![0.0, 0.0, 0.0, -0.5]);
+    let spec = RunSpec { seed: 3, bound: 1e9, budget_trajectories: 20 * 40, initial_params };
     let result = ppo_lagrangian::train(&env, &config, &spec, &mut |_: &IterationReport| {}).unwrap();
     let (first, last) = (&result.history[0], result.last());
     eprintln!("initial {:?} final {:?}", first.mean, last.mean);

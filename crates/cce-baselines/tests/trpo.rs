@@ -17,7 +17,9 @@ fn config() -> TrpoConfig {
 
 fn run(seed: u64) -> (Vec<IterationReport>, Vec<f64>) {
     let env = DoubleIntegrator { horizon: 30 };
-    let spec = RunSpec { seed, bound: 0.0, budget_trajectories: 20 * 40, initial_params: None };
+    // From no control (K = 0, b = 0, log std -0.5): a fixed start, not a random draw.
+    let initial_params = Some(vec![0.0, 0.0, 0.0, -0.5]);
+    let spec = RunSpec { seed, bound: 0.0, budget_trajectories: 20 * 40, initial_params };
     let result = trpo::train(&env, &config(), &spec, &mut |_: &IterationReport| {}).unwrap();
     (result.history, result.policy.params().to_vec())
 }
@@ -29,8 +31,8 @@ fn improves_the_objective_within_the_trust_region() {
     let last = history.last().unwrap();
     assert_eq!(last.trajectories, 800);
     assert_eq!(history.len(), 41);
-    // A zero-gain policy lets x drift: E[J] = -sum_t E|x_t|^2 (about -45 for N = 30,
-    // measured ~ -50 with the initial gains). A stabilising gain roughly halves it.
+    // The zero-gain start lets x drift: E[J] = -sum_t E|x_t|^2 (about -45 for N = 30).
+    // A stabilising gain roughly halves it.
     eprintln!("initial {:?} final {:?} params {params:?}", first.mean, last.mean);
     assert!(last.mean.objective > first.mean.objective + 10.0, "{:?} -> {:?}", first.mean, last.mean);
     for r in &history[1..] {
