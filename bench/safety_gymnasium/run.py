@@ -240,12 +240,13 @@ def main(argv=None):
     ap.add_argument("--steps", type=float, default=1e7, help="learning steps per task and seed")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--ray", action="store_true", help="evaluate on Ray (cce.ray.RayEvaluator)")
-    # The settings of the pilot on seed 100 (README.md): sep_cma with CMA-ES's suggested
-    # rho = 0.5, alpha = 1 did better than the paper's update on 2 of 3 tasks.
+    # The settings of the pilots on seed 100 (README.md): sep_cma with CMA-ES's suggested
+    # rho = 0.5, alpha = 1 did better than the paper's update on 2 of 3 tasks, and an
+    # initial std of 0.03 (ARS's noise on HalfCheetah) did better than 0.5 or 0.1 on 2 of 3.
     ap.add_argument("--population", type=int, default=20, help="CCE's n")
     ap.add_argument("--rho", type=float, default=0.5)
     ap.add_argument("--alpha", type=float, default=1.0)
-    ap.add_argument("--std", type=float, default=0.5, help="initial standard deviation")
+    ap.add_argument("--std", type=float, default=0.03, help="initial standard deviation")
     ap.add_argument("--covariance", default="sep_cma")
     ap.add_argument("--variance-floor", type=float, default=1e-4)
     ap.add_argument("--episodes", type=int, default=1, help="M, episodes per sample")
