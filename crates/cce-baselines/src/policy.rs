@@ -143,9 +143,6 @@ impl GaussianMlp {
     /// (cce-rl's [`Architecture::init`]: Glorot-uniform weights, as rllab, zero biases),
     /// and its log std is `log_std` everywhere.
     pub fn init(sizes: Vec<usize>, log_std: f64, seed: u64) -> Result<Self, PolicyError> {
-        if sizes.len() < 2 || sizes.contains(&0) {
-            return Err(PolicyError::EmptyLayer { sizes });
-        }
         let mean_params = Architecture::Mlp { sizes: sizes.clone() }.init(seed);
         Self::from_mean_params(sizes, &mean_params, log_std)
     }

@@ -125,14 +125,15 @@ impl<D: ExpFamily> Observer<D> for Recorder<'_> {
             row.constraint
         ));
         self.rows.push(row);
-        if self.checkpointing.due(report.tell.iteration) {
-            self.checkpointing.write(Current {
+        self.checkpointing.after(
+            report.tell.iteration,
+            Current {
                 seed: self.seed,
                 initial: Cow::Borrowed(self.initial),
                 state: Cow::Borrowed(state),
                 rows: Cow::Borrowed(&self.rows[..]),
-            })?;
-        }
+            },
+        )?;
         Ok(())
     }
 }

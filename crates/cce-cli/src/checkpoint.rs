@@ -69,13 +69,16 @@ pub struct Checkpointing<'a> {
 }
 
 impl Checkpointing<'_> {
-    /// Whether a seed checkpoints after `iteration` (a positive multiple of K).
-    pub fn due(&self, iteration: u64) -> bool {
-        self.every.is_some_and(|every| iteration > 0 && iteration % every == 0)
-    }
-
-    /// Write the checkpoint: the seeds finished before, and `current`.
-    pub fn write<S: Clone + Serialize + DeserializeOwned>(&self, current: Current<'_, S>) -> Result<()> {
+    /// After `iteration` of a seed: write the checkpoint (the seeds finished before, and
+    /// `current`) if the iteration is a positive multiple of K.
+    pub fn after<S: Clone + Serialize + DeserializeOwned>(
+        &self,
+        iteration: u64,
+        current: Current<'_, S>,
+    ) -> Result<()> {
+        if !self.every.is_some_and(|every| iteration > 0 && iteration % every == 0) {
+            return Ok(());
+        }
         let checkpoint = Checkpoint { completed: Cow::Borrowed(self.completed), current: Some(current) };
         checkpoint.write(self.path)
     }

@@ -161,14 +161,15 @@ impl Observer for Recorder<'_> {
             branch: None,
             wall_seconds: r.wall_seconds,
         });
-        if self.checkpointing.due(r.iteration) {
-            self.checkpointing.write(Current {
+        self.checkpointing.after(
+            r.iteration,
+            Current {
                 seed: self.seed,
                 initial: Cow::Borrowed(self.initial),
                 state: Cow::Borrowed(state),
                 rows: Cow::Borrowed(&self.rows[..]),
-            })?;
-        }
+            },
+        )?;
         Ok(())
     }
 }
