@@ -2,7 +2,7 @@
 //! so that `cce resume` continues where a run stopped and ends with the same numbers.
 //! The seed's state is its algorithm's: CCE's run loop state (`cce_core::RunState`) or
 //! a gradient baseline's (`cce_baselines::TrainState`); one checkpoint type, generic in
-//! it, and one writer ([`Checkpointing::write`]) serve both. One type serves both ways:
+//! it, and one writer ([`Checkpointing::after`]) serve both. One type serves both ways:
 //! borrowing what it saves when written (the state is not copied every K iterations),
 //! owning it when read.
 
