@@ -5,8 +5,10 @@
 
 Every method searches the normalised box u in [0, 1]^D, x = lo + u (hi - lo), from
 u0 = 0.5 (the box centre) with initial standard deviation 0.3 in u, and sees the same
-constraints: the problem's g_j(x) <= 0 and the box as 2D linear constraints -u <= 0,
-u - 1 <= 0. Each run goes up to the largest budget; at each budget B it records the
+constraints, the problem's g_j(x) <= 0. The box is kept by each method's own means
+(--box native, the default: CCE clips its samples onto it, cce.CCE(lower=0, upper=1);
+pycma is given bounds=[0, 1]) or told to every method as 2D more linear constraints
+-u <= 0, u - 1 <= 0 (--box constraints). Each run goes up to the largest budget; at each budget B it records the
 point it would return had it stopped before the first population that does not fit
 in B evaluations: the best feasible point evaluated so far, else the final mean. A run
 that stops on its own (pycma's termination criteria, a failed CCE update) returns its
@@ -39,10 +41,11 @@ def to_x(p, u):
     return p.lo + np.asarray(u, dtype=float) * (p.hi - p.lo)
 
 
-def constraints(p, u):
-    """The constraint vector every method sees: g_j(x), then -u and u - 1 (the box)."""
+def constraints(p, u, box=True):
+    """The constraint vector a method sees: g_j(x), then (if box) -u and u - 1."""
     u = np.asarray(u, dtype=float)
-    return np.concatenate([p.g(to_x(p, u)), -u, u - 1.0], axis=-1)
+    g = p.g(to_x(p, u))
+    return np.concatenate([g, -u, u - 1.0], axis=-1) if box else g
 
 
 class CceRun:
@@ -58,11 +61,14 @@ class CceRun:
             rho, alpha = 0.5, 1.0
         else:
             n, rho, alpha = settings.moment_n, settings.moment_rho, settings.moment_alpha
-        m = len(constraints(p, np.full(p.dim, U0)))
-        self.p = p
+        self.p, self.box_constraints = p, settings.box == "constraints"
+        m = len(constraints(p, np.full(p.dim, U0), self.box_constraints))
+        # --box native: every sample is clipped onto [0, 1]^D before it is evaluated,
+        # and the update learns from the clipped points.
+        box = {} if self.box_constraints else {"lower": 0.0, "upper": 1.0}
         self.opt = cce.CCE(np.full(p.dim, U0), STD0, bound=[0.0] * m, rho=rho, n=n, alpha=alpha,
                            weights="rank", covariance=COVARIANCE[method], seed=seed,
-                           variance_floor=settings.variance_floor)
+                           variance_floor=settings.variance_floor, **box)
         self.popsize = n
         self.error = ""
 
@@ -75,7 +81,7 @@ class CceRun:
         objective = -self.p.f(to_x(self.p, u))
         objective[~np.isfinite(objective)] = WORST
         try:
-            self.opt.tell(objective, constraints(self.p, u))
+            self.opt.tell(objective, constraints(self.p, u, self.box_constraints))
         except ValueError as e:  # the update broke down (e.g. a covariance overflowed)
             self.error = f"tell failed: {e}"
 
@@ -96,12 +102,16 @@ class PycmaRun:
         import cma
 
         self.p = p
+        box = settings.box == "constraints"
         # pycma takes seed 0 as "seed from the clock", hence seed + 1.
         # verb_log=0 and logging=0: no log files in ./outcmaes; archives=False: the
         # archives are bookkeeping only and would need the `moarchiving` package.
-        self.es = cma.CMAEvolutionStrategy(np.full(p.dim, U0), STD0,
-                                           {"seed": seed + 1, "verbose": -9, "verb_log": 0})
-        self.fun = cma.ConstrainedFitnessAL(lambda u: float(p.f(to_x(p, u))), lambda u: constraints(p, u),
+        # --box native: pycma's own bounds option (its default BoundTransform).
+        options = {"seed": seed + 1, "verbose": -9, "verb_log": 0}
+        if not box:
+            options["bounds"] = [0.0, 1.0]
+        self.es = cma.CMAEvolutionStrategy(np.full(p.dim, U0), STD0, options)
+        self.fun = cma.ConstrainedFitnessAL(lambda u: float(p.f(to_x(p, u))), lambda u: constraints(p, u, box),
                                             logging=0, archives=False)
         self.popsize = self.es.popsize
 
@@ -160,10 +170,11 @@ def summarise(rows):
             for key, rs in cells.items()}
 
 
-def table(summary, problems, methods, budgets, seeds):
+def table(summary, problems, methods, budgets, seeds, box):
     """The markdown table: one row per problem and budget, one column per method."""
+    kept = "each method's own means" if box == "native" else "2D constraints"
     lines = [f"Cells: median f - f* of the returned points (feasible, solved) over {seeds} seeds; "
-             f"solved = feasible and |f - f*| <= {SOLVED_REL:g} |f*|.", "",
+             f"solved = feasible and |f - f*| <= {SOLVED_REL:g} |f*|. The box is kept by {kept} (--box {box}).", "",
              "| problem | f* | evaluations | " + " | ".join(methods) + " |",
              "|---|---|---|" + "---|" * len(methods)]
     for name in problems:
@@ -272,6 +283,8 @@ def parse_args(argv):
                     help="smoothing of cce-diag / cce-full (default 0.5)")
     ap.add_argument("--cma-popsize", type=positive(int), default=4,
                     help="population of cce-cma / cce-sep-cma, as a multiple of CMA-ES's 4 + 3 ln D (default 4)")
+    ap.add_argument("--box", choices=("native", "constraints"), default="native",
+                    help="how the box is kept: each method's own means (default) or as 2D constraints for all")
     ap.add_argument("--variance-floor", type=float, default=1e-30,
                     help="variance floor of every CCE method, in u (default 1e-30)")
     args = ap.parse_args(argv)
@@ -321,7 +334,7 @@ def main(argv=None):
         writer.writeheader()
         writer.writerows(rows)
     summary = summarise(rows)
-    text = table(summary, args.problems, methods, args.budgets, args.seeds)
+    text = table(summary, args.problems, methods, args.budgets, args.seeds, args.box)
     (args.out / "table.md").write_text(text)
     plot(summary, args.problems, methods, args.budgets, args.seeds, args.out / "errors.png")
     print(text)

@@ -22,6 +22,8 @@
 //! - [`confidence`]: upper confidence bounds on a cost's mean (Clopper-Pearson,
 //!   empirical Bernstein); [`mod@certify`]: which candidate a run returns, with a
 //!   statement "feasible with confidence 1 - delta" (Bonferroni over candidates).
+//! - [`search_box`]: a box on the parameters, kept by clipping each sample onto it
+//!   ([`SearchBox`]; beyond the paper).
 //! - [`testfns`]: problems with known optima (the constrained LQR of `docs/lqr.md`).
 //!
 //! Data flows: `Cce::ask` -> [`Population`] -> `Problem::evaluate_population` ->
@@ -57,6 +59,7 @@ pub mod optimizer;
 pub mod rng;
 pub mod run;
 pub mod schedule;
+pub mod search_box;
 pub mod stop;
 pub mod streams;
 pub mod testfns;
@@ -76,6 +79,7 @@ pub use run::{
     StepTimes,
 };
 pub use schedule::{Schedules, SchedulesParts};
+pub use search_box::{SearchBox, SearchBoxError, SearchBoxParts};
 pub use stop::{StopError, StopReason, StopRules};
 
 /// The README's Rust example, compiled and run as a doc test.

@@ -1,7 +1,7 @@
 //! Conversions between Python values and the core's types: float arrays, the
 //! hyperparameters, the evaluations of a population, serde values as dicts.
 
-use cce_core::{CceConfig, EliteWeights, Evaluation, Incumbent};
+use cce_core::{CceConfig, EliteWeights, Evaluation, Incumbent, SearchBox};
 use numpy::{AllowTypeChange, IntoPyArray, PyArrayLikeDyn};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -131,4 +131,29 @@ pub(crate) fn incumbent<'py>(py: Python<'py>, b: &Incumbent) -> PyResult<Bound<'
     let dict = to_py(py, b)?;
     dict.set_item("theta", b.theta.clone().into_pyarray(py))?;
     Ok(dict)
+}
+
+/// The box from `lower` and `upper` (each a number, one per dimension, or None for
+/// unbounded on that side); None when both are None.
+pub(crate) fn search_box_of(
+    dim: usize,
+    lower: Option<&Bound<'_, PyAny>>,
+    upper: Option<&Bound<'_, PyAny>>,
+) -> PyResult<Option<SearchBox>> {
+    if lower.is_none() && upper.is_none() {
+        return Ok(None);
+    }
+    let side = |what: &str, value: Option<&Bound<'_, PyAny>>, unbounded: f64| -> PyResult<Vec<f64>> {
+        let Some(value) = value else { return Ok(vec![unbounded; dim]) };
+        if let Ok(x) = value.extract::<f64>() {
+            return Ok(vec![x; dim]);
+        }
+        let v = vector(what, &value.extract::<Floats<'_>>()?)?;
+        if v.len() != dim {
+            return Err(value_error(format!("{what} has {} entries, the mean {dim}", v.len())));
+        }
+        Ok(v)
+    };
+    let b = SearchBox::new(side("lower", lower, f64::NEG_INFINITY)?, side("upper", upper, f64::INFINITY)?);
+    b.map(Some).map_err(value_error)
 }

@@ -1,11 +1,13 @@
 //! `cce.CCE`: the core's ask/tell optimizer over a diagonal or full Gaussian, its
 //! stopping rules and its state as plain data (for `state_dict` and pickling).
 
-use crate::convert::{bounds_of, config, evaluations, incumbent, to_py, value_error, vector, Floats};
+use crate::convert::{
+    bounds_of, config, evaluations, incumbent, search_box_of, to_py, value_error, vector, Floats,
+};
 use cce_core::stop::Progress;
 use cce_core::{
-    Cce, CceConfig, CceState, CmaGaussian, DiagGaussian, ExpFamily, FullGaussian, Population, SepCmaGaussian,
-    StopReason, StopRules, TellReport,
+    Cce, CceConfig, CceState, CmaGaussian, DiagGaussian, ExpFamily, FullGaussian, Population, SearchBox,
+    SepCmaGaussian, StopReason, StopRules, TellReport,
 };
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2};
@@ -29,6 +31,8 @@ enum Optimizer {
 struct Saved {
     config: CceConfig,
     bounds: Vec<f64>,
+    #[serde(default)]
+    search_box: Option<SearchBox>,
     stop: StopRules,
     optimizer: Optimizer,
     trajectories: u64,
@@ -60,7 +64,8 @@ macro_rules! each {
 /// `CCE(mean, std, *, bound, rho=0.1, n=100, beta=0.0, alpha=0.5, alpha_decay=0.0,
 /// lambda_=0.0, lambda_decay=0.0, weights="objective", temperature=1.0,
 /// variance_floor=1e-12, archive=4, covariance="diag", seed=0, max_iterations=None,
-/// max_evaluations=None, max_trajectories=None, min_std=None, patience=None)`
+/// max_evaluations=None, max_trajectories=None, min_std=None, patience=None, lower=None,
+/// upper=None)`
 ///
 /// Maximises G(theta) subject to `H_j(theta) <= bound[j]`. `std` is a scalar or one
 /// value per dimension; `covariance` is "diag" or "full" (the paper's moment update),
@@ -70,10 +75,14 @@ macro_rules! each {
 /// (w ∝ exp(G / T), T = `temperature` times the elites' standard deviation of G); all
 /// but "objective" take any finite G. `archive` (>= 1) is how many of the best
 /// feasible samples (largest G) the optimizer keeps (`archive`): with the final mean,
-/// the candidates a certification re-evaluates (`cce.certify_run`).
+/// the candidates a certification re-evaluates (`cce.certify_run`). `lower` and
+/// `upper` (numbers or (D,) arrays) put a box on theta: `ask` clips every sample onto
+/// it, and the update learns from the clipped points (beyond the paper).
 #[pyclass(module = "cce._core", name = "CCE")]
 pub struct PyCce {
     config: CceConfig,
+    /// The box every sample is clipped onto, if any (`lower`/`upper`).
+    search_box: Option<SearchBox>,
     stop: StopRules,
     inner: Inner,
     /// The population of the last `ask`, until `tell` consumes it.
@@ -109,8 +118,12 @@ impl PyCce {
             Optimizer::Cma(state) => Inner::Cma(Cce::from_state(params, state)),
             Optimizer::SepCma(state) => Inner::SepCma(Cce::from_state(params, state)),
         };
+        if let Some(b) = &saved.search_box {
+            b.check_dim(each!(&inner, c => c.distribution().dim())).map_err(value_error)?;
+        }
         Ok(Self {
             config: saved.config,
+            search_box: saved.search_box,
             stop: saved.stop,
             inner,
             pending: None,
@@ -124,6 +137,7 @@ impl PyCce {
         Saved {
             config: self.config.clone(),
             bounds: each!(&self.inner, c => c.params().bounds().to_vec()),
+            search_box: self.search_box.clone(),
             stop: self.stop.clone(),
             optimizer: match &self.inner {
                 Inner::Diag(c) => Optimizer::Diag(c.state().clone()),
@@ -147,7 +161,13 @@ impl PyCce {
         let iteration = each!(&self.inner, c => c.iteration());
         match self.pending.take() {
             Some(p) if p.iteration == iteration => p,
-            _ => each!(&self.inner, c => c.ask()),
+            _ => {
+                let mut population = each!(&self.inner, c => c.ask());
+                if let Some(b) = &self.search_box {
+                    b.clip_rows(&mut population.thetas);
+                }
+                population
+            }
         }
     }
 
@@ -170,7 +190,7 @@ impl PyCce {
         mean, std, *, bound, rho = 0.1, n = 100, beta = 0.0, alpha = 0.5, alpha_decay = 0.0,
         lambda_ = 0.0, lambda_decay = 0.0, weights = "objective", temperature = 1.0,
         variance_floor = 1e-12, archive = 4, covariance = "diag", seed = 0, max_iterations = None, max_evaluations = None,
-        max_trajectories = None, min_std = None, patience = None
+        max_trajectories = None, min_std = None, patience = None, lower = None, upper = None
     ))]
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -195,6 +215,8 @@ impl PyCce {
         max_trajectories: Option<u64>,
         min_std: Option<f64>,
         patience: Option<u64>,
+        lower: Option<&Bound<'_, PyAny>>,
+        upper: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let schedules = (beta, alpha, alpha_decay, lambda_, lambda_decay);
         let config = config(rho, n, schedules, (weights, temperature), variance_floor, archive)?;
@@ -205,6 +227,7 @@ impl PyCce {
             Err(_) => vector("std", &std.extract::<Floats<'_>>()?)?,
         };
         let params = config.check(&bounds).map_err(value_error)?;
+        let search_box = search_box_of(mean.len(), lower, upper)?;
         let stop = StopRules { max_iterations, max_evaluations, max_trajectories, min_std, patience };
         if stop != StopRules::default() {
             stop.validate().map_err(value_error)?;
@@ -230,6 +253,7 @@ impl PyCce {
         };
         Ok(Self {
             config,
+            search_box,
             stop,
             inner,
             pending: None,

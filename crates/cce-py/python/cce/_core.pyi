@@ -39,6 +39,8 @@ class CCE:
         max_trajectories: Optional[int] = None,
         min_std: Optional[float] = None,
         patience: Optional[int] = None,
+        lower: Optional[Union[float, _Floats]] = None,
+        upper: Optional[Union[float, _Floats]] = None,
     ) -> None: ...
     def ask(self) -> npt.NDArray[np.float64]:
         """The population (n, D) of the current iteration (the same if asked twice)."""
