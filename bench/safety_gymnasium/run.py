@@ -61,8 +61,20 @@ OMNISAFE = {
 }
 
 
+# The per-step reward for staying alive (Gymnasium's Hopper: healthy_reward = 1, paid at
+# every step until the episode ends). --no-survival-bonus takes it out of the objective
+# CCE learns from, as ARS does (Mania et al. 2018, section 4.2); the reported rewards and
+# the final check always use the env's own reward.
+SURVIVAL_BONUS = {"hopper": 1.0}
+
+
 def make_env(name):
     return safety_gymnasium.make(name)
+
+
+def reward_without_bonus(bonus, trajectory):
+    """J(tau) = sum_t (r_t - bonus): the episode's reward without its survival bonus."""
+    return float(np.sum(trajectory.rewards)) - bonus * len(trajectory.rewards)
 
 
 def settings(args):
@@ -85,7 +97,9 @@ def run_one(task, seed, args, log):
     policy = cce.MlpPolicy.for_env(probe, hidden=args.hidden, normalize=not args.no_normalize)
     probe.close()
     opt = cce.CCE(np.zeros(policy.num_params), args.std, bound=COST_LIMIT, seed=seed, **settings(args))
-    evaluator = make_evaluator(env_fn, policy, args)
+    bonus = SURVIVAL_BONUS.get(task, 0.0) if args.no_survival_bonus else 0.0
+    objective = functools.partial(reward_without_bonus, bonus) if bonus else None
+    evaluator = make_evaluator(env_fn, policy, args, objective)
     steps, curve, start = 0, [], time.time()
     per_population = args.population * args.episodes * HORIZON  # at most
     while steps + per_population <= args.steps:
@@ -95,6 +109,9 @@ def run_one(task, seed, args, log):
         report = opt.tell(ev.reported, ev.constraints, reported=ev.reported, trajectories=ev.episodes)
         feasible = ev.constraints[:, 0] <= COST_LIMIT
         best = float(ev.reported[feasible].max()) if feasible.any() else float("nan")
+        # The population's mean env reward: the objective's mean plus the bonus taken
+        # out of it, bonus x the mean episode length (exact: M episodes per sample).
+        population_reward = report["population_reported"] + bonus * ev.steps / ev.trajectories
         curve.append(
             dict(
                 task=task,
@@ -102,7 +119,7 @@ def run_one(task, seed, args, log):
                 iteration=report["iteration"],
                 steps=steps,
                 feasible_fraction=report["feasible_fraction"],
-                population_reward=report["population_reported"],
+                population_reward=population_reward,
                 population_cost=report["population_constraints"][0],
                 best_feasible_reward=best,
                 max_std=report["max_std"],
@@ -111,11 +128,14 @@ def run_one(task, seed, args, log):
         if report["iteration"] % args.log_every == 0:
             log(
                 f"{task} seed {seed}: iteration {report['iteration']}, {steps:.3g} steps, "
-                f"feasible {report['feasible_fraction']:.2f}, reward {report['population_reported']:.1f}, "
+                f"feasible {report['feasible_fraction']:.2f}, reward {population_reward:.1f}, "
                 f"cost {report['population_constraints'][0]:.1f}, best feasible {best:.1f}, "
                 f"{time.time() - start:.0f} s"
             )
     learn_time = time.time() - start
+    if objective is not None:  # check the policy on the env's own reward
+        evaluator.close()
+        evaluator = make_evaluator(env_fn, policy, args)
     cert = cce.certify_run(opt, evaluator, trajectories=args.certify_episodes, cost_support=SUPPORT)
     evaluator.close()
     chosen = cert["candidates"][cert["chosen"]]
@@ -141,7 +161,8 @@ def run_one(task, seed, args, log):
         statement=cert["statement"],
         settings=json.dumps(
             settings(args)
-            | dict(std=args.std, episodes=args.episodes, hidden=list(args.hidden), normalize=not args.no_normalize)
+            | dict(std=args.std, episodes=args.episodes, hidden=list(args.hidden), normalize=not args.no_normalize,
+                   survival_bonus_removed=bonus)
         ),
     )
     log(
@@ -152,7 +173,7 @@ def run_one(task, seed, args, log):
     return row, curve
 
 
-def make_evaluator(env_fn, policy, args):
+def make_evaluator(env_fn, policy, args, objective=None):
     if args.ray:
         import ray
 
@@ -160,8 +181,8 @@ def make_evaluator(env_fn, policy, args):
 
         if not ray.is_initialized():
             ray.init(num_cpus=args.workers, include_dashboard=False, log_to_driver=False)
-        return RayEvaluator(env_fn, policy, episodes=args.episodes, num_workers=args.workers)
-    return cce.Evaluator(env_fn, policy, episodes=args.episodes, num_workers=args.workers)
+        return RayEvaluator(env_fn, policy, episodes=args.episodes, objective=objective, num_workers=args.workers)
+    return cce.Evaluator(env_fn, policy, episodes=args.episodes, objective=objective, num_workers=args.workers)
 
 
 def write_csv(path, rows):
@@ -253,6 +274,8 @@ def main(argv=None):
     ap.add_argument("--archive", type=int, default=2)
     ap.add_argument("--hidden", default="", help="hidden layer widths, e.g. 16 or 16,16 (default: none, linear)")
     ap.add_argument("--no-normalize", action="store_true", help="no observation normalisation")
+    ap.add_argument("--no-survival-bonus", action="store_true",
+                    help="learn from the reward less Hopper's survival bonus of 1 a step (ARS); reports use the env's reward")
     ap.add_argument("--first-seed", type=int, default=0, help="seeds first-seed .. first-seed + seeds - 1")
     ap.add_argument("--certify-episodes", type=int, default=100)
     ap.add_argument("--log-every", type=int, default=10)
