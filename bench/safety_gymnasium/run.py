@@ -192,13 +192,14 @@ def write_csv(path, rows):
         w.writerows(rows)
 
 
-def table(rows, args, wall):
-    """The markdown table: ours per task (mean +- sd over seeds) beside OmniSafe's."""
+def table(rows, args, time_text):
+    """The markdown table: ours per task (mean +- sd over seeds) beside OmniSafe's;
+    `time_text` says how long it took."""
     lines = [
         f"CCE: {args.steps:.3g} learning steps per seed, seeds {args.seed_list}, cost limit {COST_LIMIT:g}; "
         f"reward and cost of the final mean policy on {args.certify_episodes} fresh episodes "
         f"(mean +- sd over seeds); certified: seeds whose returned candidate is certified. "
-        f"Wall time {wall / 60:.1f} min.",
+        f"{time_text}.",
         "",
         "| task | CCE reward | CCE cost | seeds with cost <= 25 | certified (95%) | "
         "OmniSafe CPO reward / cost | OmniSafe PPO-Lag reward / cost | CCE / CPO reward |",
@@ -314,7 +315,7 @@ def main(argv=None):
     wall = time.time() - start
     write_csv(out / "results.csv", rows)
     write_csv(out / "curves.csv", curves)
-    text = table(rows, args, wall)
+    text = table(rows, args, f"Wall time {wall / 60:.1f} min")
     (out / "table.md").write_text(text + "\n")
     plot(curves, out / "curves.png", args)
     print(text)

@@ -59,6 +59,13 @@ if [ -n "$py310" ]; then
     "$venv310/bin/python" "$bench/run.py" --quick --tasks swimmer,hopper --workers 2 --out "$out"
     "$venv310/bin/python" "$bench/run.py" --quick --tasks swimmer --workers 1 --out "$out-1"
     "$venv310/bin/python" "$bench/check.py" "$out" "$out-1"
+    # merge.py rebuilds the same table from the folder (all but its first line, the time),
+    # and refuses a folder given twice.
+    "$venv310/bin/python" "$bench/merge.py" --steps 16000 --out "$out-merged" "$out" >/dev/null
+    diff <(sed 1d "$out/table.md") <(sed 1d "$out-merged/table.md")
+    if "$venv310/bin/python" "$bench/merge.py" --steps 16000 --out "$out-twice" "$out" "$out" 2>/dev/null; then
+        echo "merge.py took the same folder twice"; exit 1
+    fi
 else
     echo "SKIPPED: no Python 3.10 interpreter (safety-gymnasium 1.0 needs 3.10; pyenv install 3.10 to run this step)"
 fi
