@@ -312,9 +312,11 @@ def main(argv=None):
             row, curve = run_one(task, seed, args, log)
             rows.append(row)
             curves.extend(curve)
+            # After each seed, so that a long run stopped part way keeps its finished seeds
+            # (merge.py makes their table).
+            write_csv(out / "results.csv", rows)
+            write_csv(out / "curves.csv", curves)
     wall = time.time() - start
-    write_csv(out / "results.csv", rows)
-    write_csv(out / "curves.csv", curves)
     text = table(rows, args, f"Wall time {wall / 60:.1f} min")
     (out / "table.md").write_text(text + "\n")
     plot(curves, out / "curves.png", args)
