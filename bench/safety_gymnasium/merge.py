@@ -74,7 +74,8 @@ def main(argv=None):
     args = ap.parse_args(argv)
     results, curves = merge(args.folders)
     for r in results:
-        population = json.loads(r["settings"])["n"] * json.loads(r["settings"])["episodes"] * HORIZON
+        run = json.loads(r["settings"])
+        population = run["n"] * run["episodes"] * HORIZON
         if not args.steps - population < r["steps"] <= args.steps:
             sys.exit(f"error: {r['task']} seed {r['seed']} learned for {r['steps']:.0f} steps, "
                      f"not a run of --steps {args.steps:g}")
