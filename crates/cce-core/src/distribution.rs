@@ -144,20 +144,27 @@ fn full_statistic(theta: &[f64], out: &mut [f64]) {
 /// branch-free pass in eight lanes, which the compiler vectorises: x * 0 is 0 for a finite
 /// x and NaN otherwise, and a NaN stays in its lane's sum. `position` then finds the culprit.
 pub(crate) fn check_finite(what: &'static str, v: &[f64]) -> Result<(), DistributionError> {
-    let chunks = v.chunks_exact(8);
-    let rest = chunks.remainder();
-    let mut lanes = [0.0f64; 8];
-    for chunk in chunks {
-        for (lane, x) in lanes.iter_mut().zip(chunk) {
-            *lane += x * 0.0;
-        }
-    }
-    if lanes.iter().chain(rest).all(|x| x.is_finite()) {
+    if all_finite(v) {
         return Ok(());
     }
     match v.iter().position(|x| !x.is_finite()) {
         Some(index) => Err(DistributionError::NotFinite { what, index, value: v[index] }),
         None => Ok(()),
+    }
+}
+
+crate::dispatched! {
+    /// Whether every entry of `v` is finite, in eight lanes (see [`check_finite`]).
+    fn all_finite(v: &[f64]) -> bool {
+        let chunks = v.chunks_exact(8);
+        let rest = chunks.remainder();
+        let mut lanes = [0.0f64; 8];
+        for chunk in chunks {
+            for (lane, x) in lanes.iter_mut().zip(chunk) {
+                *lane += x * 0.0;
+            }
+        }
+        lanes.iter().chain(rest).all(|x| x.is_finite())
     }
 }
 
@@ -189,17 +196,19 @@ fn check_mixture(
     Ok(())
 }
 
-/// The mixture's mean `sum_i c_i theta_i + c0 mu`.
-fn mixture_mean(mu: &[f64], thetas: &[f64], weights: &[f64], c0: f64) -> Vec<f64> {
-    let mut mean: Vec<f64> = mu.iter().map(|m| c0 * m).collect();
-    for (row, &c) in thetas.chunks_exact(mu.len()).zip(weights) {
-        if c != 0.0 {
-            for (m, t) in mean.iter_mut().zip(row) {
-                *m += c * t;
+crate::dispatched! {
+    /// The mixture's mean `sum_i c_i theta_i + c0 mu`.
+    fn mixture_mean(mu: &[f64], thetas: &[f64], weights: &[f64], c0: f64) -> Vec<f64> {
+        let mut mean: Vec<f64> = mu.iter().map(|m| c0 * m).collect();
+        for (row, &c) in thetas.chunks_exact(mu.len()).zip(weights) {
+            if c != 0.0 {
+                for (m, t) in mean.iter_mut().zip(row) {
+                    *m += c * t;
+                }
             }
         }
+        mean
     }
-    mean
 }
 
 #[cfg(test)]

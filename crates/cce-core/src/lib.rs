@@ -53,6 +53,7 @@
 
 pub mod certify;
 pub mod confidence;
+pub mod dispatch;
 pub mod distribution;
 pub mod elite;
 pub mod optimizer;

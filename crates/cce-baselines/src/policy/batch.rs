@@ -3,6 +3,7 @@
 //! the row kernels' work space.
 
 use super::*;
+use cce_core::dispatched;
 
 /// Rows backpropagated together (they share each weight-gradient load and store).
 pub(super) const TILE: usize = 4;
@@ -19,31 +20,6 @@ impl Scratch {
         let width = sizes.iter().copied().max().unwrap_or(0);
         Self { a: vec![0.0; width], b: vec![0.0; width], c: vec![0.0; width] }
     }
-}
-
-/// Defines a kernel entry point compiled twice on x86-64, as is and for AVX2, the
-/// AVX2 build chosen at run time when the CPU has it. The kernels never fuse
-/// multiplies and adds, so both builds give the same bits.
-macro_rules! dispatched {
-    ($(#[$m:meta])* $vis:vis fn $name:ident($($arg:ident: $ty:ty),* $(,)?) $(-> $ret:ty)? $body:block) => {
-        $(#[$m])*
-        $vis fn $name($($arg: $ty),*) $(-> $ret)? {
-            #[inline(always)]
-            fn generic($($arg: $ty),*) $(-> $ret)? $body
-            #[cfg(target_arch = "x86_64")]
-            {
-                #[target_feature(enable = "avx2")]
-                fn avx2($($arg: $ty),*) $(-> $ret)? {
-                    generic($($arg),*)
-                }
-                if std::is_x86_feature_detected!("avx2") {
-                    // SAFETY: the CPU supports AVX2 (checked just above).
-                    return unsafe { avx2($($arg),*) };
-                }
-            }
-            generic($($arg),*)
-        }
-    };
 }
 
 dispatched! {

@@ -90,13 +90,22 @@ fn step(mean: &[f64], sigma: f64, thetas: &[f64], c: &[f64], c0: f64, separable:
         c.iter().enumerate().filter(|(_, &w)| w > 0.0).map(|(i, &w)| (i, w / c_m)).collect();
     let mu_eff = 1.0 / selected.iter().map(|(_, w)| w * w).sum::<f64>();
     let mut y_w = vec![0.0; d];
-    for &(i, w) in &selected {
-        for ((y, t), m) in y_w.iter_mut().zip(&thetas[i * d..(i + 1) * d]).zip(mean) {
-            *y += w * (t - m) / sigma;
-        }
-    }
+    add_weighted_steps(&mut y_w, thetas, mean, sigma, &selected);
     let new_mean = mean.iter().zip(&y_w).map(|(m, y)| m + c_m * sigma * y).collect();
     Some(Step { selected, y_w, mean: new_mean, rates: Rates::new(d, mu_eff, separable), mu_eff })
+}
+
+crate::dispatched! {
+    /// y_w += w_i (theta_i - m) / sigma for each selected (i, w_i), in order: one
+    /// division per entry, which AVX2 does four at a time (a third of sep_cma's `tell`).
+    fn add_weighted_steps(y_w: &mut [f64], thetas: &[f64], mean: &[f64], sigma: f64, selected: &[(usize, f64)]) {
+        let d = mean.len();
+        for &(i, w) in selected {
+            for ((y, t), m) in y_w.iter_mut().zip(&thetas[i * d..(i + 1) * d]).zip(mean) {
+                *y += w * (t - m) / sigma;
+            }
+        }
+    }
 }
 
 /// Cumulate p_sigma with the whitened step `z_w = C^{-1/2} y_w`; returns the new path,

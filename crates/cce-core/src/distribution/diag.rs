@@ -131,14 +131,21 @@ impl ExpFamily for DiagGaussian {
                 c0 * (self.std[j] * self.std[j] + e * e)
             })
             .collect();
-        for (row, &c) in thetas.chunks_exact(d).zip(weights) {
+        add_spreads(&mut var, thetas, &mean, weights);
+        Self::from_mean_var(mean, var, floor)
+    }
+}
+
+crate::dispatched! {
+    /// var_j += c_i (theta_ij - mean_j)^2 for each sample i with c_i != 0, in order.
+    fn add_spreads(var: &mut [f64], thetas: &[f64], mean: &[f64], weights: &[f64]) {
+        for (row, &c) in thetas.chunks_exact(mean.len()).zip(weights) {
             if c != 0.0 {
-                for ((v, t), m) in var.iter_mut().zip(row).zip(&mean) {
+                for ((v, t), m) in var.iter_mut().zip(row).zip(mean) {
                     let e = t - m;
                     *v += c * e * e;
                 }
             }
         }
-        Self::from_mean_var(mean, var, floor)
     }
 }

@@ -156,12 +156,7 @@ impl ExpFamily for SepCmaGaussian {
         let r = s.rates;
         let keep = 1.0 - r.c_1 - r.c_mu + r.c_1 * delta;
         let mut cov: Vec<f64> = p.c.iter().zip(&p_c).map(|(c, pc)| keep * c + r.c_1 * pc * pc).collect();
-        for &(i, w) in &s.selected {
-            for ((v, t), m) in cov.iter_mut().zip(&thetas[i * d..(i + 1) * d]).zip(&p.mean) {
-                let y = (t - m) / p.sigma;
-                *v += r.c_mu * w * y * y;
-            }
-        }
+        add_rank_mu(&mut cov, thetas, &p.mean, p.sigma, r.c_mu, &s.selected);
         let mut floored = 0;
         for v in &mut cov {
             if sigma * sigma * *v < floor {
@@ -173,6 +168,20 @@ impl ExpFamily for SepCmaGaussian {
         cov.iter_mut().for_each(|v| *v *= scale);
         let parts = SepCmaParts { mean: s.mean, sigma, c: cov, p_sigma, p_c, generation: p.generation + 1 };
         Ok((Self::try_from(parts)?, floored))
+    }
+}
+
+crate::dispatched! {
+    /// The rank-mu update of C's diagonal: cov_j += c_mu w_i y_ij^2 with
+    /// y_i = (theta_i - m) / sigma, for each selected (i, w_i) in order.
+    fn add_rank_mu(cov: &mut [f64], thetas: &[f64], mean: &[f64], sigma: f64, c_mu: f64, selected: &[(usize, f64)]) {
+        let d = mean.len();
+        for &(i, w) in selected {
+            for ((v, t), m) in cov.iter_mut().zip(&thetas[i * d..(i + 1) * d]).zip(mean) {
+                let y = (t - m) / sigma;
+                *v += c_mu * w * y * y;
+            }
+        }
     }
 }
 
