@@ -66,6 +66,11 @@ if [ -n "$py310" ]; then
     if "$venv310/bin/python" "$bench/merge.py" --steps 16000 --out "$out-twice" "$out" "$out" 2>/dev/null; then
         echo "merge.py took the same folder twice"; exit 1
     fi
+    # certify.py certifies the saved policies again on episodes of their own; the numbers
+    # do not depend on the worker count.
+    "$venv310/bin/python" "$bench/certify.py" --episodes 6 --workers 2 --out "$out-cert" "$out" >/dev/null
+    "$venv310/bin/python" "$bench/certify.py" --episodes 6 --workers 1 --out "$out-cert-1" "$out" >/dev/null
+    diff "$out-cert/certified.csv" "$out-cert-1/certified.csv"
 else
     echo "SKIPPED: no Python 3.10 interpreter (safety-gymnasium 1.0 needs 3.10; pyenv install 3.10 to run this step)"
 fi

@@ -22,6 +22,9 @@ pub const INFEASIBLE_CHECK: u64 = 0x1AF;
 /// The start states of a run seed's certification trajectories (the CLI, and the
 /// Python package's `CERTIFY_STREAM`); b = 0.
 pub const CERTIFICATION: u64 = 0xCE27;
+/// The start states of a second certification of a run's returned policy, on episodes
+/// the first did not see (`bench/safety_gymnasium/certify.py`); b = 0.
+pub const RECERTIFICATION: u64 = 0xCE28;
 /// The start state of trajectory b drawn in a `cce reproduce` picture of the plane.
 pub const DRAWN_TRAJECTORIES: u64 = 0xD4A;
 /// The random initial policy of a CLI run (`init.kind = "random"`); b = 0.
@@ -40,12 +43,13 @@ pub const TABLE_ASSESSMENT: u64 = 77;
 pub const COVERAGE_TEST: u64 = 0xC0FE;
 
 /// Every stream of the table, with its name.
-pub const ALL: [(&str, u64); 12] = [
+pub const ALL: [(&str, u64); 13] = [
     ("START_STATES", START_STATES),
     ("POLICY_INIT", POLICY_INIT),
     ("PRE_RUN", PRE_RUN),
     ("INFEASIBLE_CHECK", INFEASIBLE_CHECK),
     ("CERTIFICATION", CERTIFICATION),
+    ("RECERTIFICATION", RECERTIFICATION),
     ("DRAWN_TRAJECTORIES", DRAWN_TRAJECTORIES),
     ("CLI_INIT", CLI_INIT),
     ("FINAL_EVALUATION", FINAL_EVALUATION),

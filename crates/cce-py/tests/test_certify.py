@@ -159,6 +159,25 @@ def test_certification_episodes_are_fresh_and_shared(cartpole_run):
     assert learning.isdisjoint(cce.derive_seed(cert_seed, "user", k, 0) for k in range(1000))
 
 
+def test_a_second_stream_gives_other_episodes(cartpole_run):
+    """certify_policies(stream=) draws its episodes from certification_seed(seed, stream):
+    the same numbers as evaluating those episodes by hand, none shared with the default's."""
+    policy, opt = cartpole_run
+    support = ("interval", 0.0, 500.0)
+    first, second = cce.certification_seed(opt.seed), cce.certification_seed(opt.seed, 0xCE28)
+    assert first != second and first == cce.derive_seed(opt.seed, "user", 0xCE27, 0)
+    assert second == cce.derive_seed(opt.seed, "user", 0xCE28, 0)
+    with cce.Evaluator(cartpole, policy, episodes=2) as ev:
+        c = cce.certify_policies(ev, [opt.mean], 3.0, seed=opt.seed, trajectories=30, cost_support=support,
+                                 stream=0xCE28)
+        j, z = ev.returns([opt.mean], seed=second, episodes=30)
+    assert c["seed"] == second
+    assert c["candidates"][0]["objective"]["mean"] == pytest.approx(j.mean(), rel=1e-12)
+    assert c["candidates"][0]["constraint"]["mean"] == pytest.approx(z.mean(), rel=1e-12)
+    starts = lambda s: {cce.derive_seed(s, "user", k, 0) for k in range(1000)}  # noqa: E731
+    assert starts(first).isdisjoint(starts(second))
+
+
 def test_certify_run_on_nav_equals_the_rust_task_certify():
     task = cce.envs.task(1)
     opt = cce.CCE(np.zeros(task.dim), 0.3, bound=task.bound, n=12, seed=4, weights="rank", max_iterations=2)

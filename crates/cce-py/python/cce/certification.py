@@ -39,9 +39,11 @@ CERTIFY_STREAM = 0xCE27
 FROM_EVALUATOR = "from the evaluator"
 
 
-def certification_seed(seed: int) -> int:
-    """The seed of the certification episodes of run seed `seed` (see the module doc)."""
-    return derive_seed(seed, "user", CERTIFY_STREAM, 0)
+def certification_seed(seed: int, stream: int = CERTIFY_STREAM) -> int:
+    """The seed of the certification episodes of run seed `seed` (see the module doc);
+    another `stream` gives another set of episodes (a second certification of the same
+    policy needs episodes that the first did not see)."""
+    return derive_seed(seed, "user", stream, 0)
 
 
 def certify_policies(
@@ -54,10 +56,11 @@ def certify_policies(
     confidence: float = 0.95,
     cost_support=FROM_EVALUATOR,
     labels: Optional[Sequence[str]] = None,
+    stream: int = CERTIFY_STREAM,
 ) -> dict:
     """Re-evaluate the rows of `thetas` (m, D) on `trajectories` fresh episodes each
-    (the same for every row, from `certification_seed(seed)`) and certify them against
-    H <= `bound` with `confidence` (`cce.certify`).
+    (the same for every row, from `certification_seed(seed, stream)`) and certify them
+    against H <= `bound` with `confidence` (`cce.certify`).
 
     `evaluator` has `returns(thetas, seed=, episodes=) -> (J (m, K), Z (m, K, 1))`
     (`cce.Evaluator`, `cce.ray.RayEvaluator`, `cce.envs.TaskEvaluator`); its cost must
@@ -79,7 +82,7 @@ def certify_policies(
         raise ValueError(f"{len(labels)} labels for {len(thetas)} candidates")
     if isinstance(cost_support, str) and cost_support == FROM_EVALUATOR:
         cost_support = getattr(evaluator, "cost_support", None)
-    cert_seed = certification_seed(seed)
+    cert_seed = certification_seed(seed, stream)
     j, z = evaluator.returns(thetas, seed=cert_seed, episodes=int(trajectories))
     if z.ndim != 3 or z.shape[2] != 1:
         raise ValueError(f"certification covers one cost, the evaluator gives Z of shape {z.shape}")
