@@ -12,8 +12,9 @@ second, independent test of the same single candidate, not a continuation of the
 These episodes are not learning steps.
 
 Reads each RUN's results.csv and its policies (<task>-seed<s>.json). Writes
-DIR/certified.csv and DIR/certified.md (also printed), after each policy, so that a run
-stopped part way keeps what it finished.
+DIR/certified.csv and DIR/certified.md (also printed), after each policy. A policy that
+DIR/certified.csv already holds at the same --episodes and --confidence is kept, not
+evaluated again, so a stopped run resumes and new runs can be added to the table.
 """
 
 import argparse
@@ -52,6 +53,27 @@ def policies(runs):
     return [(task, seed, *found[task, seed]) for task, seed in sorted(found)]
 
 
+def done_before(out, args):
+    """The rows of out/certified.csv made at these --episodes and --confidence, by
+    (task, seed). (Files written before the confidence column existed were all made at
+    the default, 0.95.)"""
+    path = out / "certified.csv"
+    if not path.is_file():
+        return {}
+    kept = {}
+    with open(path) as f:
+        for r in csv.DictReader(f):
+            if int(r["episodes"]) != args.episodes or float(r.get("confidence", 0.95)) != args.confidence:
+                continue
+            row = dict(task=r["task"], seed=int(r["seed"]), episodes=int(r["episodes"]), confidence=args.confidence)
+            for k in ("reward", "reward_se", "cost", "cost_se", "ucb", "run_reward", "run_cost"):
+                row[k] = float(r[k])
+            row["certified"] = r["certified"] == "True"
+            row["statement"] = r["statement"]
+            kept[row["task"], row["seed"]] = row
+    return kept
+
+
 def certify_one(task, seed, file, args):
     env_fn = functools.partial(make_env, TASKS[task])
     probe = env_fn()
@@ -75,9 +97,13 @@ def certify_one(task, seed, file, args):
     return cert["candidates"][0], cert["statement"]
 
 
+FIELDS = ("task", "seed", "episodes", "confidence", "reward", "reward_se", "cost", "cost_se", "ucb", "certified",
+          "run_reward", "run_cost", "statement")
+
+
 def write(out, rows, args):
     with open(out / "certified.csv", "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=list(rows[0]))
+        w = csv.DictWriter(f, fieldnames=FIELDS)
         w.writeheader()
         w.writerows(rows)
     lines = [
@@ -118,9 +144,17 @@ def main(argv=None):
     if not 0.0 < args.confidence < 1.0:
         ap.error(f"--confidence {args.confidence}: must lie in (0, 1)")
     todo = policies(args.runs)
+    if not todo:
+        sys.exit("the folders' results.csv hold no rows: nothing to certify")
     args.out.mkdir(parents=True, exist_ok=True)
+    before = done_before(args.out, args)
     rows = []
     for task, seed, file, run_row in todo:
+        if (task, seed) in before:
+            rows.append(before[task, seed])
+            print(f"{task} seed {seed}: kept from {args.out / 'certified.csv'}", flush=True)
+            text = write(args.out, rows, args)
+            continue
         start = time.time()
         c, statement = certify_one(task, seed, file, args)
         rows.append(
@@ -128,6 +162,7 @@ def main(argv=None):
                 task=task,
                 seed=seed,
                 episodes=args.episodes,
+                confidence=args.confidence,
                 reward=c["objective"]["mean"],
                 reward_se=c["objective"]["se"],
                 cost=c["constraint"]["mean"],

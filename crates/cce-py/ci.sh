@@ -71,6 +71,9 @@ if [ -n "$py310" ]; then
     "$venv310/bin/python" "$bench/certify.py" --episodes 6 --workers 2 --out "$out-cert" "$out" >/dev/null
     "$venv310/bin/python" "$bench/certify.py" --episodes 6 --workers 1 --out "$out-cert-1" "$out" >/dev/null
     diff "$out-cert/certified.csv" "$out-cert-1/certified.csv"
+    # A second call keeps the rows it already has (and evaluates nothing).
+    "$venv310/bin/python" "$bench/certify.py" --episodes 6 --workers 1 --out "$out-cert-1" "$out" | grep -c "kept from" | grep -qx 4
+    diff "$out-cert/certified.csv" "$out-cert-1/certified.csv"
 else
     echo "SKIPPED: no Python 3.10 interpreter (safety-gymnasium 1.0 needs 3.10; pyenv install 3.10 to run this step)"
 fi
