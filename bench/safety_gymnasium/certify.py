@@ -26,12 +26,15 @@ from pathlib import Path
 
 import numpy as np
 
-from run import COST_LIMIT, SUPPORT, TASKS, make_env
+from run import COST_LIMIT, SUPPORT, TASKS, make_env, write_csv
 
 import cce
+from cce.certification import RECERTIFY_STREAM
 
-# cce-core's streams::RECERTIFICATION.
-RECERTIFY_STREAM = 0xCE28
+
+# The columns of certified.csv (new rows and kept ones alike).
+FIELDS = ("task", "seed", "episodes", "confidence", "reward", "reward_se", "cost", "cost_se", "ucb", "certified",
+          "run_reward", "run_cost", "statement")
 
 
 def policies(runs):
@@ -65,12 +68,11 @@ def done_before(out, args):
         for r in csv.DictReader(f):
             if int(r["episodes"]) != args.episodes or float(r.get("confidence", 0.95)) != args.confidence:
                 continue
-            row = dict(task=r["task"], seed=int(r["seed"]), episodes=int(r["episodes"]), confidence=args.confidence)
+            row = dict(r, seed=int(r["seed"]), episodes=int(r["episodes"]), confidence=args.confidence,
+                       certified=r["certified"] == "True")
             for k in ("reward", "reward_se", "cost", "cost_se", "ucb", "run_reward", "run_cost"):
                 row[k] = float(r[k])
-            row["certified"] = r["certified"] == "True"
-            row["statement"] = r["statement"]
-            kept[row["task"], row["seed"]] = row
+            kept[row["task"], row["seed"]] = {k: row[k] for k in FIELDS}
     return kept
 
 
@@ -97,15 +99,8 @@ def certify_one(task, seed, file, args):
     return cert["candidates"][0], cert["statement"]
 
 
-FIELDS = ("task", "seed", "episodes", "confidence", "reward", "reward_se", "cost", "cost_se", "ucb", "certified",
-          "run_reward", "run_cost", "statement")
-
-
 def write(out, rows, args):
-    with open(out / "certified.csv", "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=FIELDS)
-        w.writeheader()
-        w.writerows(rows)
+    write_csv(out / "certified.csv", rows)
     lines = [
         f"The returned policies on {args.episodes} fresh episodes each, from a stream disjoint from run.py's "
         f"(empirical Bernstein, cost in [0, 1000], confidence {args.confidence:g}, d = {COST_LIMIT:g}); "

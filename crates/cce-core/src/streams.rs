@@ -6,7 +6,7 @@
 //! [`POLICY_INIT`], which is the `b`, with a = 0); its doc line says what the stream
 //! seeds and what `b` counts. The values are part of every pinned result: changing one
 //! changes the numbers of the runs that use it. The Python package (`cce.certification`)
-//! repeats [`CERTIFICATION`].
+//! repeats [`CERTIFICATION`] and [`RECERTIFICATION`].
 
 /// The M start states of one evaluation of a policy (`cce_rl::Task`); b = 0.
 pub const START_STATES: u64 = 0x5747;

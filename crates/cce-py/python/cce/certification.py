@@ -33,6 +33,8 @@ from ._core import certify, derive_seed
 
 # Stream index (`a` of the "user" purpose) of the certification episodes, as the CLI's.
 CERTIFY_STREAM = 0xCE27
+# ... and of a second certification of the same policies (cce-core's RECERTIFICATION).
+RECERTIFY_STREAM = 0xCE28
 
 # The default of `cost_support`: the evaluator's own (`TaskEvaluator.cost_support`),
 # None for an evaluator that does not know it.
