@@ -56,6 +56,7 @@ pub mod confidence;
 pub mod dispatch;
 pub mod distribution;
 pub mod elite;
+pub mod normal;
 pub mod optimizer;
 pub mod rng;
 pub mod run;

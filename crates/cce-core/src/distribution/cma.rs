@@ -27,9 +27,9 @@ mod sep;
 pub use sep::{SepCmaGaussian, SepCmaParts};
 
 use super::{check_finite, check_floor, check_mixture, full_statistic, DistributionError, ExpFamily};
+use crate::normal::standard_normal;
 use nalgebra::{DMatrix, Dyn, SymmetricEigen};
 use rand::Rng;
-use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 
 /// The largest condition number of C that [`CmaGaussian`] lets an update leave.
@@ -282,7 +282,7 @@ impl ExpFamily for CmaGaussian {
     /// theta = m + sigma B (D z), z ~ N(0, I).
     fn sample_to_slice<R: Rng + ?Sized>(&self, rng: &mut R, out: &mut [f64]) {
         let d = self.dim();
-        let dz: Vec<f64> = self.d.iter().map(|s| s * rng.sample::<f64, _>(StandardNormal)).collect();
+        let dz: Vec<f64> = self.d.iter().map(|s| s * standard_normal(rng)).collect();
         for (i, o) in out.iter_mut().enumerate() {
             let row = &self.b[i * d..(i + 1) * d];
             *o = self.parts.mean[i] + self.parts.sigma * row.iter().zip(&dz).map(|(b, z)| b * z).sum::<f64>();

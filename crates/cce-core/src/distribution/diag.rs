@@ -3,8 +3,8 @@
 use super::{
     check_finite, check_floor, check_mixture, diagonal_statistic, mixture_mean, DistributionError, ExpFamily,
 };
+use crate::normal::standard_normal;
 use rand::Rng;
-use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 
 /// The serialized form of a [`DiagGaussian`]: checked as [`DiagGaussian::new`] checks
@@ -92,7 +92,7 @@ impl ExpFamily for DiagGaussian {
     }
     fn sample_to_slice<R: Rng + ?Sized>(&self, rng: &mut R, out: &mut [f64]) {
         for ((o, m), s) in out.iter_mut().zip(&self.mean).zip(&self.std) {
-            let z: f64 = rng.sample(StandardNormal);
+            let z = standard_normal(rng);
             *o = m + s * z;
         }
     }

@@ -4,9 +4,9 @@
 use super::{
     check_finite, check_floor, check_mixture, full_statistic, mixture_mean, DistributionError, ExpFamily,
 };
+use crate::normal::standard_normal;
 use nalgebra::DMatrix;
 use rand::Rng;
-use rand_distr::StandardNormal;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -205,7 +205,7 @@ impl ExpFamily for FullGaussian {
     }
     fn sample_to_slice<R: Rng + ?Sized>(&self, rng: &mut R, out: &mut [f64]) {
         let d = self.dim();
-        let z: Vec<f64> = (0..d).map(|_| rng.sample(StandardNormal)).collect();
+        let z: Vec<f64> = (0..d).map(|_| standard_normal(rng)).collect();
         for (i, o) in out.iter_mut().enumerate() {
             let row = &self.chol[i * d..i * d + i + 1];
             *o = self.mean[i] + row.iter().zip(&z).map(|(l, z)| l * z).sum::<f64>();
@@ -219,7 +219,7 @@ impl ExpFamily for FullGaussian {
         let mut z = vec![0.0; d * n];
         z.par_chunks_mut(d).zip(rngs.par_iter_mut()).for_each(|(col, rng)| {
             for x in col {
-                *x = rng.sample(StandardNormal);
+                *x = standard_normal(rng);
             }
         });
         let z = DMatrix::from_vec(d, n, z);

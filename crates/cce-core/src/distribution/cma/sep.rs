@@ -5,8 +5,8 @@ use super::{adapt_step_size, check_state, cumulate_pc, normalise, split_std, ste
 use crate::distribution::{
     check_finite, check_floor, check_mixture, diagonal_statistic, DistributionError, ExpFamily,
 };
+use crate::normal::standard_normal;
 use rand::Rng;
-use rand_distr::StandardNormal;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -188,7 +188,7 @@ crate::dispatched! {
 /// out_j = mean_j + std_j z_j with z_j ~ N(0, 1) drawn in order.
 fn sample_scaled<R: Rng + ?Sized>(rng: &mut R, mean: &[f64], std: &[f64], out: &mut [f64]) {
     for ((o, m), s) in out.iter_mut().zip(mean).zip(std) {
-        let z: f64 = rng.sample(StandardNormal);
+        let z = standard_normal(rng);
         *o = m + s * z;
     }
 }
