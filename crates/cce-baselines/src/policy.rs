@@ -33,9 +33,9 @@
 //! versions, and the row-by-row functions ([`GaussianMlp::mean`],
 //! [`GaussianMlp::log_prob`], ...), give the same bits.
 
+use cce_core::normal::standard_normal;
 use cce_rl::Architecture;
 use rand::Rng;
-use rand_distr::{Distribution, StandardNormal};
 use rayon::prelude::*;
 use std::borrow::Cow;
 
@@ -203,7 +203,7 @@ impl GaussianMlp {
     pub fn sample<R: Rng>(&self, obs: &[f64], rng: &mut R) -> Vec<f64> {
         let mut a = self.mean(obs);
         for (a, ls) in a.iter_mut().zip(self.log_std()) {
-            let eps: f64 = StandardNormal.sample(rng);
+            let eps = standard_normal(rng);
             *a += ls.exp() * eps;
         }
         a

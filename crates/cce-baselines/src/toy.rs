@@ -10,9 +10,9 @@
 //!   -(x_{t+1}^T x_{t+1} + 0.01 u_t^2) and cost u_t^2.
 
 use crate::{EnvError, Episode, EpisodicEnv, Step};
+use cce_core::normal::standard_normal;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, StandardNormal};
 
 /// The one-step bandit (module docs).
 #[derive(Clone, Debug, PartialEq)]
@@ -96,7 +96,7 @@ impl EpisodicEnv for DoubleIntegrator {
     }
     fn reset(&self, seed: u64) -> Result<IntegratorEpisode, EnvError> {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let (a, b): (f64, f64) = (StandardNormal.sample(&mut rng), StandardNormal.sample(&mut rng));
+        let (a, b) = (standard_normal(&mut rng), standard_normal(&mut rng));
         Ok(IntegratorEpisode { x: [a, 0.5 * b] })
     }
 }

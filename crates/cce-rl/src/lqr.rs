@@ -9,9 +9,9 @@
 //! The exact mode uses the closed forms of [`cce_core::testfns::ConstrainedLqr`]
 //! ([`LqrConfig::closed_form`]).
 
+use cce_core::normal::standard_normal;
 use cce_core::testfns::ConstrainedLqr;
 use rand::RngCore;
-use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
 /// The instance's constants; the defaults are those of `docs/lqr.md`.
@@ -83,8 +83,8 @@ impl LqrConfig {
 
     /// A start state x_0 ~ N(0, Sigma0).
     pub fn start_state(&self, rng: &mut impl RngCore) -> [f64; 2] {
-        let z0: f64 = StandardNormal.sample(rng);
-        let z1: f64 = StandardNormal.sample(rng);
+        let z0 = standard_normal(rng);
+        let z1 = standard_normal(rng);
         [self.sigma0[0].sqrt() * z0, self.sigma0[1].sqrt() * z1]
     }
 
