@@ -5,8 +5,8 @@
 //! [`stream`](crate::rng::stream) / [`derive_seed`](crate::rng::derive_seed) (except
 //! [`POLICY_INIT`], which is the `b`, with a = 0); its doc line says what the stream
 //! seeds and what `b` counts. The values are part of every pinned result: changing one
-//! changes the numbers of the runs that use it. The Python package (`cce.certification`)
-//! repeats [`CERTIFICATION`] and [`RECERTIFICATION`].
+//! changes the numbers of the runs that use it. The Python package takes
+//! [`CERTIFICATION`] and [`RECERTIFICATION`] from here (`cce._core`).
 
 /// The M start states of one evaluation of a policy (`cce_rl::Task`); b = 0.
 pub const START_STATES: u64 = 0x5747;

@@ -11,6 +11,8 @@
 //!   `state_dict` and pickling.
 //! - `derive_seed` (Python): the core's named random streams, so that Python-side
 //!   evaluators seed episodes exactly as the core's run loop seeds evaluations.
+//! - `CERTIFY_STREAM`, `RECERTIFY_STREAM` (Python): the stream indices of the
+//!   certification episodes, from cce-core's table (`cce_core::streams`).
 //! - `certify` (Python): the core's certification of candidate policies from their
 //!   per-trajectory returns (an upper confidence bound on each H, Bonferroni over the
 //!   candidates); `support` has a tuple form, see [`certify`].
@@ -59,6 +61,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<envs::PyNavEpisode>()?;
     m.add_class::<envs::PyLqrEpisode>()?;
     m.add_function(wrap_pyfunction!(derive_seed, m)?)?;
+    m.add("CERTIFY_STREAM", cce_core::streams::CERTIFICATION)?;
+    m.add("RECERTIFY_STREAM", cce_core::streams::RECERTIFICATION)?;
     m.add_function(wrap_pyfunction!(certify::certify, m)?)?;
     m.add_function(wrap_pyfunction!(optimizer::_from_state_dict, m)?)?;
     Ok(())

@@ -132,6 +132,11 @@ class LqrEpisode:
     def step(self, u: float) -> Tuple[npt.NDArray[np.float64], float, float, bool]: ...
     def j(self) -> float: ...
 
+# The stream indices (`a` of the "user" purpose) of certification episodes, from
+# cce-core's stream table: the CLI's certification, and a second one on other episodes.
+CERTIFY_STREAM: int
+RECERTIFY_STREAM: int
+
 def derive_seed(seed: int, purpose: str, a: int, b: int) -> int:
     """The core's seed for the stream (seed, purpose, a, b); purpose: "sample",
     "evaluation", "mean_evaluation" or "user"."""

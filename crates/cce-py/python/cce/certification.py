@@ -29,12 +29,9 @@ from typing import List, Optional, Sequence
 
 import numpy as np
 
-from ._core import certify, derive_seed
-
-# Stream index (`a` of the "user" purpose) of the certification episodes, as the CLI's.
-CERTIFY_STREAM = 0xCE27
-# ... and of a second certification of the same policies (cce-core's RECERTIFICATION).
-RECERTIFY_STREAM = 0xCE28
+# The stream indices (`a` of the "user" purpose) of the certification episodes (the
+# CLI's) and of a second certification of the same policies, from cce-core's table.
+from ._core import CERTIFY_STREAM, RECERTIFY_STREAM, certify, derive_seed
 
 # The default of `cost_support`: the evaluator's own (`TaskEvaluator.cost_support`),
 # None for an evaluator that does not know it.
