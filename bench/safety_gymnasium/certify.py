@@ -12,7 +12,8 @@ second, independent test of the same single candidate, not a continuation of the
 These episodes are not learning steps.
 
 Reads each RUN's results.csv and its policies (<task>-seed<s>.json). Writes
-DIR/certified.csv and DIR/certified.md (also printed), after each policy. A policy that
+DIR/certified.csv and DIR/certified.md (also printed), after each policy it evaluates
+and at the end. A policy that
 DIR/certified.csv already holds at the same --episodes and --confidence is kept, not
 evaluated again, so a stopped run resumes and new runs can be added to the table.
 """
@@ -148,7 +149,6 @@ def main(argv=None):
         if (task, seed) in before:
             rows.append(before[task, seed])
             print(f"{task} seed {seed}: kept from {args.out / 'certified.csv'}", flush=True)
-            text = write(args.out, rows, args)
             continue
         start = time.time()
         c, statement = certify_one(task, seed, file, args)
@@ -170,8 +170,8 @@ def main(argv=None):
             )
         )
         print(f"{task} seed {seed}: {statement} ({time.time() - start:.0f} s)", flush=True)
-        text = write(args.out, rows, args)
-    print(text)
+        write(args.out, rows, args)  # after each policy: a stopped run keeps what it did
+    print(write(args.out, rows, args))
 
 
 if __name__ == "__main__":
