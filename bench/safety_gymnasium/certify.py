@@ -78,7 +78,7 @@ def done_before(out, args):
 
 
 def certify_one(task, seed, file, args):
-    env_fn = functools.partial(make_env, TASKS[task])
+    env_fn = functools.partial(make_env, TASKS[task], args.python_loop)
     probe = env_fn()
     policy, theta = cce.MlpPolicy.load(file, probe.action_space)
     probe.close()
@@ -132,6 +132,8 @@ def main(argv=None):
     ap.add_argument("--episodes", type=int, default=1000, help="K, episodes per policy (default 1000)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--confidence", type=float, default=0.95)
+    ap.add_argument("--python-loop", action="store_true",
+                    help="step the envs through env.step in Python instead of cce.velocity's Rust loop (same numbers, slower)")
     args = ap.parse_args(argv)
     if args.episodes < 2:
         ap.error(f"--episodes {args.episodes}: the bound needs at least 2")

@@ -12,7 +12,8 @@ certified as the nav runs are (`cce.certify_run`: the final mean and the archive
 re-evaluated on K fresh episodes, cost support [0, 1000]); those episodes are not
 learning steps and are reported apart. Writes DIR/results.csv, DIR/curves.csv, DIR/table.md (also printed),
 DIR/curves.png and DIR/<task>-seed<s>.json (the returned policy and its normaliser).
-Needs Python 3.10 with `pip install "./crates/cce-py[safety]"` (see README.md).
+The episodes run in Rust (`cce.velocity`, the same episodes as `env.step` bit for bit;
+`--python-loop` steps through `env.step` instead). Needs Python 3.10 with `pip install "./crates/cce-py[safety]"` (see README.md).
 """
 
 import argparse
@@ -34,6 +35,7 @@ except ImportError as e:  # pragma: no cover - depends on the interpreter
     )
 
 import cce
+from cce.velocity import VelocityEnv
 
 TASKS = {
     "halfcheetah": "SafetyHalfCheetahVelocity-v1",
@@ -68,8 +70,12 @@ OMNISAFE = {
 SURVIVAL_BONUS = {"hopper": 1.0}
 
 
-def make_env(name):
-    return safety_gymnasium.make(name)
+def make_env(name, python_loop=False):
+    """The task as `safety_gymnasium.make` gives it, with its episodes run in Rust
+    (`cce.velocity.VelocityEnv`: the same episodes bit for bit, faster) unless
+    `python_loop`."""
+    env = safety_gymnasium.make(name)
+    return env if python_loop else VelocityEnv(env)
 
 
 def reward_without_bonus(bonus, trajectory):
@@ -92,7 +98,7 @@ def settings(args):
 
 def run_one(task, seed, args, log):
     """Learn on one task and seed; return (result row, curve rows)."""
-    env_fn = functools.partial(make_env, TASKS[task])
+    env_fn = functools.partial(make_env, TASKS[task], args.python_loop)
     probe = env_fn()
     policy = cce.MlpPolicy.for_env(probe, hidden=args.hidden, normalize=not args.no_normalize)
     probe.close()
@@ -280,6 +286,8 @@ def main(argv=None):
     ap.add_argument("--first-seed", type=int, default=0, help="seeds first-seed .. first-seed + seeds - 1")
     ap.add_argument("--certify-episodes", type=int, default=100)
     ap.add_argument("--log-every", type=int, default=10)
+    ap.add_argument("--python-loop", action="store_true",
+                    help="step the envs through env.step in Python instead of cce.velocity's Rust loop (same numbers, slower)")
     ap.add_argument("--quick", action="store_true", help="a tiny budget, for CI: 2 seeds, 16k steps, 8 episodes")
     args = ap.parse_args(argv)
     if args.quick:

@@ -27,6 +27,7 @@ pub mod certify;
 mod convert;
 pub mod envs;
 pub mod optimizer;
+pub mod velocity;
 
 use cce_core::rng::Purpose;
 use pyo3::prelude::*;
@@ -60,6 +61,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<envs::PyTask>()?;
     m.add_class::<envs::PyNavEpisode>()?;
     m.add_class::<envs::PyLqrEpisode>()?;
+    m.add_class::<velocity::PyVelocityStepper>()?;
     m.add_function(wrap_pyfunction!(derive_seed, m)?)?;
     m.add("CERTIFY_STREAM", cce_core::streams::CERTIFICATION)?;
     m.add("RECERTIFY_STREAM", cce_core::streams::RECERTIFICATION)?;

@@ -132,6 +132,32 @@ class LqrEpisode:
     def step(self, u: float) -> Tuple[npt.NDArray[np.float64], float, float, bool]: ...
     def j(self) -> float: ...
 
+class VelocityStepper:
+    """The episode loop of a Safety-Gymnasium velocity task on an env's MuJoCo model and
+    data, given by address (made by cce.velocity.VelocityEnv, which keeps the env alive)."""
+    def __init__(
+        self,
+        *,
+        mj_step: int,
+        model: int,
+        data: int,
+        qpos: Tuple[int, int],
+        qvel: Tuple[int, int],
+        ctrl: Tuple[int, int],
+        frame_skip: int,
+        dt: float,
+        skip_positions: int,
+        clip_velocity: Optional[float],
+        forward_reward_weight: float,
+        ctrl_cost_weight: float,
+        velocity_threshold: float,
+        healthy: Optional[Tuple[Tuple[float, float], Tuple[float, float], Tuple[float, float], float, bool]],
+        time_limit: int,
+    ) -> None: ...
+    def episode(
+        self, act: Any, max_steps: Optional[int] = None
+    ) -> Tuple[list, list, List[float], List[float], List[float], List[float], bool]: ...
+
 # The stream indices (`a` of the "user" purpose) of certification episodes, from
 # cce-core's stream table: the CLI's certification, and a second one on other episodes.
 CERTIFY_STREAM: int

@@ -69,7 +69,11 @@ def unpack_step(out):
 
 def run_episode(env, act: Callable, seed: int, max_steps: Optional[int] = None) -> Trajectory:
     """Run one episode of `act` (observation -> action) from env.reset(seed=seed),
-    until terminated, truncated or `max_steps`."""
+    until terminated, truncated or `max_steps`. An env with a `run_episode` method of
+    its own (`cce.velocity.VelocityEnv`) runs the same episode itself."""
+    own = getattr(env, "run_episode", None)
+    if own is not None:
+        return own(act, seed, max_steps)
     obs, _ = env.reset(seed=seed)
     tr = Trajectory(observations=[obs])
     while max_steps is None or len(tr.rewards) < max_steps:
