@@ -52,8 +52,10 @@ done
 if [ -n "$py310" ]; then
     venv310="$(dirname "$venv")/venv310"
     "$py310" -m venv "$venv310"
-    "$venv310/bin/python" -m pip install --quiet --disable-pip-version-check maturin
+    "$venv310/bin/python" -m pip install --quiet --disable-pip-version-check maturin pytest
     "$venv310/bin/python" -m pip install --quiet --disable-pip-version-check --no-build-isolation "$here[safety]"
+    # cce.velocity's Rust loop against env.step, bit for bit (skipped under 3.11 above).
+    (cd "$here" && "$venv310/bin/python" -m pytest -q -p no:cacheprovider tests/test_velocity.py)
     out="$(dirname "$venv")/safety-quick"
     bench="$here/../../bench/safety_gymnasium"
     "$venv310/bin/python" "$bench/run.py" --quick --tasks swimmer,hopper --workers 2 --out "$out"

@@ -138,20 +138,19 @@ fn read_action(action: &Bound<'_, PyAny>, nu: usize) -> PyResult<(Vec<f64>, f64)
         ))
     };
     if let Ok(a) = action.cast::<PyArray1<f32>>() {
-        let a = a.try_readonly().map_err(|_| wrong())?;
-        let a = a.as_slice().map_err(|_| wrong())?;
+        let a: Vec<f32> = a.try_readonly().map_err(|_| wrong())?.as_array().to_vec();
         if a.len() != nu {
             return Err(wrong());
         }
-        return Ok((a.iter().map(|&x| x as f64).collect(), sum_of_squares(a)));
+        return Ok((a.iter().map(|&x| x as f64).collect(), sum_of_squares(&a)));
     }
     if let Ok(a) = action.cast::<PyArray1<f64>>() {
-        let a = a.try_readonly().map_err(|_| wrong())?;
-        let a = a.as_slice().map_err(|_| wrong())?;
+        let a: Vec<f64> = a.try_readonly().map_err(|_| wrong())?.as_array().to_vec();
         if a.len() != nu {
             return Err(wrong());
         }
-        return Ok((a.to_vec(), sum_of_squares(a)));
+        let squares = sum_of_squares(&a);
+        return Ok((a, squares));
     }
     Err(wrong())
 }
