@@ -123,3 +123,16 @@ def test_bad_inputs():
         no_cost.evaluate(np.zeros((1, 10)), seed=0, iteration=1)
     with pytest.raises(ValueError, match="episodes"):
         cce.Evaluator(cartpole, policy, episodes=0)
+
+
+@pytest.mark.parametrize("n,count", [(20, 8), (20, 7), (3, 8), (1, 1), (17, 4), (100, 8)])
+def test_chunks_cover_the_rows_in_order_with_sizes_one_apart(n, count):
+    from cce.evaluate import chunks
+
+    parts = chunks(list(range(n)), count)
+    assert [r for part in parts for r in part] == list(range(n))
+    assert len(parts) == min(n, count)
+    sizes = [len(p) for p in parts]
+    assert max(sizes) - min(sizes) <= 1
+    if (n, count) == (20, 8):
+        assert sizes == [3, 3, 3, 3, 2, 2, 2, 2]

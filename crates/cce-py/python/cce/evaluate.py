@@ -193,10 +193,12 @@ def assemble(results, n: int, episodes: int, temperature: float) -> Evaluations:
 
 
 def chunks(rows: list, count: int) -> list:
-    """Split rows into at most `count` contiguous chunks of near-equal size."""
+    """Split rows into at most `count` contiguous chunks whose sizes differ by at most
+    one (20 rows in 8: 3, 3, 3, 3, 2, 2, 2, 2), so that equal workers finish together."""
     count = max(1, min(count, len(rows)))
-    size = -(-len(rows) // count)
-    return [rows[k : k + size] for k in range(0, len(rows), size)]
+    size, extra = divmod(len(rows), count)
+    bounds = [k * size + min(k, extra) for k in range(count + 1)]
+    return [rows[a:b] for a, b in zip(bounds, bounds[1:])]
 
 
 _worker = {}
