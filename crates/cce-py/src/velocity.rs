@@ -74,52 +74,58 @@ fn sum_of_squares<T: Copy + Into<f64> + std::ops::Mul<Output = T> + std::ops::Ad
 }
 
 impl PyVelocityStepper {
+    /// qpos and qvel as MuJoCo left them.
+    ///
+    /// SAFETY: the addresses are the live buffers of the env's mjData (see the struct's
+    /// docs), with the lengths MuJoCo gave them; the slices must be dropped before the
+    /// next call to mj_step, which writes them.
+    unsafe fn state(&self) -> (&[f64], &[f64]) {
+        (
+            std::slice::from_raw_parts(self.qpos.0 as *const f64, self.qpos.1),
+            std::slice::from_raw_parts(self.qvel.0 as *const f64, self.qvel.1),
+        )
+    }
+
     /// Writes the action into ctrl, runs `frame_skip` MuJoCo steps and scores them as
-    /// the task's `step` does. `ctrl_cost` is the action's `np.sum(np.square(a))`.
+    /// the task's `step` does. `squares` is the action's `np.sum(np.square(a))`.
     fn step(&self, action: &[f64], squares: f64) -> Step {
-        // SAFETY: the addresses are the live buffers of the env's mjData (see the
-        // struct's docs), with the lengths MuJoCo gave them; no Rust reference to them is
-        // held across the call to mj_step, which writes them.
-        unsafe {
-            let ctrl = std::slice::from_raw_parts_mut(self.ctrl.0 as *mut f64, self.ctrl.1);
-            ctrl.copy_from_slice(action);
-            let x0 = *(self.qpos.0 as *const f64);
+        // SAFETY: as in `state`; ctrl is mjData's too, and no slice of mjData is held
+        // across mj_step.
+        let x0 = unsafe {
+            std::slice::from_raw_parts_mut(self.ctrl.0 as *mut f64, self.ctrl.1).copy_from_slice(action);
             let mj_step: MjStep = std::mem::transmute(self.mj_step);
+            let x0 = self.state().0[0];
             for _ in 0..self.frame_skip {
                 mj_step(self.model as *const c_void, self.data as *mut c_void);
             }
-            let qpos = std::slice::from_raw_parts(self.qpos.0 as *const f64, self.qpos.1);
-            let qvel = std::slice::from_raw_parts(self.qvel.0 as *const f64, self.qvel.1);
-            let x1 = qpos[0];
-            let x_velocity = (x1 - x0) / self.dt;
-            let forward = self.forward_reward_weight * x_velocity;
-            let ctrl_cost = self.ctrl_cost_weight * squares;
-            let (reward, terminated) = match self.healthy {
-                None => (forward - ctrl_cost, false),
-                Some(h) => {
-                    let inside = |x: f64, (lo, hi): (f64, f64)| lo < x && x < hi;
-                    let is_healthy = qpos[2..].iter().chain(qvel).all(|&s| inside(s, h.state))
-                        && inside(qpos[1], h.z)
-                        && inside(qpos[2], h.angle);
-                    let bonus = (if is_healthy || h.terminate { 1.0 } else { 0.0 }) * h.reward;
-                    ((forward + bonus) - ctrl_cost, h.terminate && !is_healthy)
-                }
-            };
-            let cost = if x_velocity > self.velocity_threshold { 1.0 } else { 0.0 };
-            Step { reward, cost, x_position: x1, x_velocity, terminated }
-        }
+            x0
+        };
+        // SAFETY: as in `state`, read before the next step.
+        let (qpos, qvel) = unsafe { self.state() };
+        let x1 = qpos[0];
+        let x_velocity = (x1 - x0) / self.dt;
+        let forward = self.forward_reward_weight * x_velocity;
+        let ctrl_cost = self.ctrl_cost_weight * squares;
+        let (reward, terminated) = match self.healthy {
+            None => (forward - ctrl_cost, false),
+            Some(h) => {
+                let inside = |x: f64, (lo, hi): (f64, f64)| lo < x && x < hi;
+                let is_healthy = qpos[2..].iter().chain(qvel).all(|&s| inside(s, h.state))
+                    && inside(qpos[1], h.z)
+                    && inside(qpos[2], h.angle);
+                let bonus = (if is_healthy || h.terminate { 1.0 } else { 0.0 }) * h.reward;
+                ((forward + bonus) - ctrl_cost, h.terminate && !is_healthy)
+            }
+        };
+        let cost = if x_velocity > self.velocity_threshold { 1.0 } else { 0.0 };
+        Step { reward, cost, x_position: x1, x_velocity, terminated }
     }
 
     /// The task's observation: qpos without its first `skip_positions`, then qvel
     /// (clipped for Hopper).
     fn observation(&self) -> Vec<f64> {
-        // SAFETY: as in `step`; read between MuJoCo calls.
-        let (qpos, qvel) = unsafe {
-            (
-                std::slice::from_raw_parts(self.qpos.0 as *const f64, self.qpos.1),
-                std::slice::from_raw_parts(self.qvel.0 as *const f64, self.qvel.1),
-            )
-        };
+        // SAFETY: as in `state`, read between MuJoCo calls.
+        let (qpos, qvel) = unsafe { self.state() };
         let mut obs = qpos[self.skip_positions..].to_vec();
         match self.clip_velocity {
             Some(c) => obs.extend(qvel.iter().map(|v| v.clamp(-c, c))),
@@ -137,22 +143,19 @@ fn read_action(action: &Bound<'_, PyAny>, nu: usize) -> PyResult<(Vec<f64>, f64)
             "the policy returned {action}: expected a float32 or float64 numpy array of shape ({nu},)"
         ))
     };
-    if let Ok(a) = action.cast::<PyArray1<f32>>() {
-        let a: Vec<f32> = a.try_readonly().map_err(|_| wrong())?.as_array().to_vec();
-        if a.len() != nu {
-            return Err(wrong());
-        }
-        return Ok((a.iter().map(|&x| x as f64).collect(), sum_of_squares(&a)));
+    fn read<T>(action: &Bound<'_, PyAny>, nu: usize) -> Option<(Vec<f64>, f64)>
+    where
+        T: numpy::Element
+            + Copy
+            + Into<f64>
+            + std::ops::Mul<Output = T>
+            + std::ops::Add<Output = T>
+            + Default,
+    {
+        let a: Vec<T> = action.cast::<PyArray1<T>>().ok()?.try_readonly().ok()?.as_array().to_vec();
+        (a.len() == nu).then(|| (a.iter().map(|&x| x.into()).collect(), sum_of_squares(&a)))
     }
-    if let Ok(a) = action.cast::<PyArray1<f64>>() {
-        let a: Vec<f64> = a.try_readonly().map_err(|_| wrong())?.as_array().to_vec();
-        if a.len() != nu {
-            return Err(wrong());
-        }
-        let squares = sum_of_squares(&a);
-        return Ok((a, squares));
-    }
-    Err(wrong())
+    read::<f32>(action, nu).or_else(|| read::<f64>(action, nu)).ok_or_else(wrong)
 }
 
 /// Hopper's health test as Python gives it: (state, z, angle) ranges, the reward for

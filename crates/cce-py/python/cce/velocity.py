@@ -98,12 +98,6 @@ class VelocityEnv:
     def __getattr__(self, name):
         return getattr(self.env, name)
 
-    def reset(self, **kwargs):
-        return self.env.reset(**kwargs)
-
-    def step(self, action):
-        return self.env.step(action)
-
     def run_episode(self, act, seed: int, max_steps=None) -> Trajectory:
         """One episode of `act` from env.reset(seed=seed), as
         `cce.evaluate.run_episode` would run it through `env.step`."""
