@@ -12,6 +12,8 @@ certified as the nav runs are (`cce.certify_run`: the final mean and the archive
 re-evaluated on K fresh episodes, cost support [0, 1000]); those episodes are not
 learning steps and are reported apart. Writes DIR/results.csv, DIR/curves.csv, DIR/table.md (also printed),
 DIR/curves.png and DIR/<task>-seed<s>.json (the returned policy and its normaliser).
+`--starts K` spends the budget as a portfolio of K independent starts, of which the
+best after `--select-at` steps each learns on (`run_one`).
 The episodes run in Rust (`cce.velocity`, the same episodes as `env.step` bit for bit;
 `--python-loop` steps through `env.step` instead). Needs Python 3.10 with `pip install "./crates/cce-py[safety]"` (see README.md).
 """
@@ -96,49 +98,98 @@ def settings(args):
     )
 
 
-def run_one(task, seed, args, log):
-    """Learn on one task and seed; return (result row, curve rows)."""
-    env_fn = functools.partial(make_env, TASKS[task], args.python_loop)
-    probe = env_fn()
-    policy = cce.MlpPolicy.for_env(probe, hidden=args.hidden, normalize=not args.no_normalize)
-    probe.close()
-    opt = cce.CCE(np.zeros(policy.num_params), args.std, bound=COST_LIMIT, seed=seed, **settings(args))
-    bonus = SURVIVAL_BONUS.get(task, 0.0) if args.no_survival_bonus else 0.0
-    objective = functools.partial(reward_without_bonus, bonus) if bonus else None
-    evaluator = make_evaluator(env_fn, policy, args, objective)
-    steps, curve, start = 0, [], time.time()
-    per_population = args.population * args.episodes * HORIZON  # at most
-    while steps + per_population <= args.steps:
+class Start:
+    """One independent CCE run on a task: its optimizer, its policy (with observation
+    statistics of its own) and its evaluator."""
+
+    def __init__(self, task, seed, args, objective):
+        self.task, self.seed = task, seed
+        self.env_fn = functools.partial(make_env, TASKS[task], args.python_loop)
+        probe = self.env_fn()
+        self.policy = cce.MlpPolicy.for_env(probe, hidden=args.hidden, normalize=not args.no_normalize)
+        probe.close()
+        self.opt = cce.CCE(np.zeros(self.policy.num_params), args.std, bound=COST_LIMIT, seed=seed, **settings(args))
+        self.evaluator = make_evaluator(self.env_fn, self.policy, args, objective)
+
+    def iterate(self, bonus):
+        """One ask/evaluate/tell; returns (steps simulated, curve row without task/seed)."""
+        opt = self.opt
         thetas = opt.ask()
-        ev = evaluator.evaluate(thetas, seed=opt.seed, iteration=opt.iteration)
-        steps += ev.steps
+        ev = self.evaluator.evaluate(thetas, seed=opt.seed, iteration=opt.iteration)
         report = opt.tell(ev.reported, ev.constraints, reported=ev.reported, trajectories=ev.episodes)
         feasible = ev.constraints[:, 0] <= COST_LIMIT
         best = float(ev.reported[feasible].max()) if feasible.any() else float("nan")
         # The population's mean env reward: the objective's mean plus the bonus taken
         # out of it, bonus x the mean episode length (exact: M episodes per sample).
         population_reward = report["population_reported"] + bonus * ev.steps / ev.trajectories
-        curve.append(
-            dict(
-                task=task,
-                seed=seed,
-                iteration=report["iteration"],
-                steps=steps,
-                feasible_fraction=report["feasible_fraction"],
-                population_reward=population_reward,
-                population_cost=report["population_constraints"][0],
-                best_feasible_reward=best,
-                max_std=report["max_std"],
-            )
+        return ev.steps, dict(
+            iteration=report["iteration"],
+            feasible_fraction=report["feasible_fraction"],
+            population_reward=population_reward,
+            population_cost=report["population_constraints"][0],
+            best_feasible_reward=best,
+            max_std=report["max_std"],
         )
-        if report["iteration"] % args.log_every == 0:
-            log(
-                f"{task} seed {seed}: iteration {report['iteration']}, {steps:.3g} steps, "
-                f"feasible {report['feasible_fraction']:.2f}, reward {population_reward:.1f}, "
-                f"cost {report['population_constraints'][0]:.1f}, best feasible {best:.1f}, "
-                f"{time.time() - start:.0f} s"
-            )
-    learn_time = time.time() - start
+
+
+# The seed of start k of run seed s is s + START_SEED_STRIDE * k (start 0 is the run itself).
+START_SEED_STRIDE = 10_000
+# The stream of the episodes that compare the starts (cce.certification_seed), apart from
+# the certification's own.
+SELECTION_STREAM = 0x5E1EC7
+
+
+def run_one(task, seed, args, log):
+    """Learn on one task and seed; return (result row, curve rows).
+
+    With `--starts K` > 1 the budget is spent as a portfolio: K independent starts (seeds
+    seed + 10000 k) learn `--select-at` steps each; each one's mean policy then plays
+    `--select-episodes` episodes, and the start whose mean has the largest reward among
+    those within the cost limit (else the smallest cost) learns on with what is left of
+    the budget. Every simulated step counts, the selection episodes at 1000 steps each.
+    The objective is the one CCE learns from (the reward, or without the survival bonus)."""
+    bonus = SURVIVAL_BONUS.get(task, 0.0) if args.no_survival_bonus else 0.0
+    objective = functools.partial(reward_without_bonus, bonus) if bonus else None
+    starts = [Start(task, seed + START_SEED_STRIDE * k, args, objective) for k in range(args.starts)]
+    steps, curve, start_time = 0, [], time.time()
+    per_population = args.population * args.episodes * HORIZON  # at most
+
+    def learn(start, k, until):
+        nonlocal steps
+        while steps + per_population <= until:
+            spent, row = start.iterate(bonus)
+            steps += spent
+            curve.append(dict(task=task, seed=seed, start=k, steps=steps) | row)
+            if row["iteration"] % args.log_every == 0:
+                log(
+                    f"{task} seed {seed} start {k}: iteration {row['iteration']}, {steps:.3g} steps, "
+                    f"feasible {row['feasible_fraction']:.2f}, reward {row['population_reward']:.1f}, "
+                    f"cost {row['population_cost']:.1f}, best feasible {row['best_feasible_reward']:.1f}, "
+                    f"{time.time() - start_time:.0f} s"
+                )
+
+    winner = 0
+    if args.starts > 1:
+        for k, start in enumerate(starts):
+            learn(start, k, steps + args.select_at)
+        scores = []
+        for k, start in enumerate(starts):
+            sel_seed = cce.certification.certification_seed(start.seed, SELECTION_STREAM)
+            j, z = start.evaluator.returns(start.opt.mean[None, :], seed=sel_seed, episodes=args.select_episodes)
+            steps += args.select_episodes * HORIZON  # an upper bound: Hopper's episodes may end sooner
+            objective_mean, cost = float(j.mean()), float(z.mean())
+            scores.append((cost <= COST_LIMIT, objective_mean if cost <= COST_LIMIT else -cost))
+            log(f"{task} seed {seed} start {k}: mean policy on {args.select_episodes} episodes: "
+                f"objective {objective_mean:.1f}, cost {cost:.2f}")
+        winner = max(range(args.starts), key=lambda k: scores[k])
+        for k, start in enumerate(starts):
+            if k != winner:
+                start.evaluator.close()
+        log(f"{task} seed {seed}: start {winner} learns on")
+    start = starts[winner]
+    learn(start, winner, args.steps)
+    opt, policy, evaluator, env_fn = start.opt, start.policy, start.evaluator, start.env_fn
+    learn_time = time.time() - start_time
     if objective is not None:  # check the policy on the env's own reward
         evaluator.close()
         evaluator = make_evaluator(env_fn, policy, args)
@@ -157,6 +208,7 @@ def run_one(task, seed, args, log):
         reward_se=final["objective"]["se"],
         cost=final["constraint"]["mean"],
         cost_se=final["constraint"]["se"],
+        start=winner,
         returned=chosen["label"],
         returned_reward=chosen["objective"]["mean"],
         returned_cost=chosen["constraint"]["mean"],
@@ -168,7 +220,8 @@ def run_one(task, seed, args, log):
         settings=json.dumps(
             settings(args)
             | dict(std=args.std, episodes=args.episodes, hidden=list(args.hidden), normalize=not args.no_normalize,
-                   survival_bonus_removed=bonus)
+                   survival_bonus_removed=bonus, starts=args.starts)
+            | (dict(select_at=args.select_at, select_episodes=args.select_episodes) if args.starts > 1 else {})
         ),
     )
     log(
@@ -244,10 +297,11 @@ def plot(curves, path, args):
     fig, axes = plt.subplots(2, len(args.task_list), figsize=(4.5 * len(args.task_list), 6), squeeze=False)
     for col, task in enumerate(args.task_list):
         for seed in args.seed_list:
-            c = [r for r in curves if r["task"] == task and r["seed"] == seed]
-            x = [r["steps"] for r in c]
-            axes[0][col].plot(x, [r["best_feasible_reward"] for r in c], lw=1)
-            axes[1][col].plot(x, [r["population_cost"] for r in c], lw=1)
+            for k in sorted({int(r.get("start", 0)) for r in curves}):
+                c = [r for r in curves if r["task"] == task and r["seed"] == seed and int(r.get("start", 0)) == k]
+                x = [r["steps"] for r in c]
+                axes[0][col].plot(x, [r["best_feasible_reward"] for r in c], lw=1)
+                axes[1][col].plot(x, [r["population_cost"] for r in c], lw=1)
         axes[0][col].axhline(OMNISAFE["CPO"][task][0][0], color="k", ls="--", lw=1, label="OmniSafe CPO (1e7)")
         axes[1][col].axhline(COST_LIMIT, color="r", ls=":", lw=1, label="cost limit")
         axes[0][col].set_title(TASKS[task])
@@ -283,6 +337,10 @@ def main(argv=None):
     ap.add_argument("--no-normalize", action="store_true", help="no observation normalisation")
     ap.add_argument("--no-survival-bonus", action="store_true",
                     help="learn from the reward less Hopper's survival bonus of 1 a step (ARS); reports use the env's reward")
+    ap.add_argument("--starts", type=int, default=1,
+                    help="a portfolio of K independent starts; the best after --select-at steps each learns on")
+    ap.add_argument("--select-at", type=float, default=2e6, help="learning steps of each start before the choice")
+    ap.add_argument("--select-episodes", type=int, default=5, help="episodes of each start's mean policy for the choice")
     ap.add_argument("--first-seed", type=int, default=0, help="seeds first-seed .. first-seed + seeds - 1")
     ap.add_argument("--certify-episodes", type=int, default=100)
     ap.add_argument("--log-every", type=int, default=10)
@@ -300,6 +358,11 @@ def main(argv=None):
         ap.error("--seeds, --workers, --episodes and --certify-episodes must be at least 1")
     if args.steps < args.population * args.episodes * HORIZON:
         ap.error(f"--steps ({args.steps:g}) is less than one population ({args.population} x {args.episodes} x 1000)")
+    if args.starts < 1 or args.select_episodes < 1:
+        ap.error("--starts and --select-episodes must be at least 1")
+    if args.starts > 1 and args.starts * (args.select_at + args.select_episodes * HORIZON) >= args.steps:
+        ap.error(f"--starts {args.starts} x (--select-at {args.select_at:g} + {args.select_episodes} episodes) "
+                 f"leaves nothing of --steps ({args.steps:g})")
     args.seed_list = list(range(args.first_seed, args.first_seed + args.seeds))
     try:
         args.hidden = tuple(int(h) for h in args.hidden.split(",") if h.strip())
