@@ -6,6 +6,7 @@ worker count, the rows of the tasks both ran are the same numbers.
 """
 
 import csv
+import json
 import sys
 from pathlib import Path
 
@@ -24,9 +25,11 @@ def rows(out):
 def check(out):
     got = rows(out)
     assert got, f"{out}: results.csv has no rows"
+    curves = list(csv.DictReader(open(Path(out) / "curves.csv")))
     for r in got:
-        steps = int(r["steps"])
-        assert 0 < steps <= 16000, f"{r['task']} seed {r['seed']}: {steps} steps is outside (0, 16000]"
+        steps, starts = int(r["steps"]), json.loads(r["settings"]).get("starts", 1)
+        budget = 16000 + (starts * 9000 if starts > 1 else 0)  # run.py --quick
+        assert 0 < steps <= budget, f"{r['task']} seed {r['seed']}: {steps} steps is outside (0, {budget}]"
         for k in ("cost", "returned_cost"):
             assert 0.0 <= float(r[k]) <= 1000.0, f"{k} {r[k]} is outside [0, 1000]"
         assert int(r["fresh_episodes"]) == 8
@@ -34,11 +37,15 @@ def check(out):
         assert policy.normalizer is not None and policy.normalizer.count > 0
         u = policy.bind(theta)(np.zeros(policy.sizes[0]))
         assert u.shape == (policy.sizes[-1],) and np.all(np.abs(u) <= 1.0)
+        mine = [c for c in curves if (c["task"], c["seed"]) == (r["task"], r["seed"])]
+        # The start that learned on has one curve point per iteration; the others stopped
+        # at the choice, and the steps count every start's and the choice's episodes.
+        assert len([c for c in mine if c["start"] == r["start"]]) == int(r["iterations"])
+        assert {c["start"] for c in mine} == {str(k) for k in range(starts)}, f"{r['task']} seed {r['seed']}: starts"
+        assert int(mine[-1]["steps"]) <= int(r["steps"]), f"{r['task']} seed {r['seed']}: curve steps past the row's"
     table = (Path(out) / "table.md").read_text()
     for task in {r["task"] for r in got}:
         assert task.lower() in table.lower(), f"table.md has no row for {task}"
-    curves = list(csv.DictReader(open(Path(out) / "curves.csv")))
-    assert len(curves) == sum(int(r["iterations"]) for r in got)
     print(f"{out}: {len(got)} rows, {len(curves)} curve points: ok")
     return got
 

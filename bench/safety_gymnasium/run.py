@@ -346,10 +346,13 @@ def main(argv=None):
     ap.add_argument("--log-every", type=int, default=10)
     ap.add_argument("--python-loop", action="store_true",
                     help="step the envs through env.step in Python instead of cce.velocity's Rust loop (same numbers, slower)")
-    ap.add_argument("--quick", action="store_true", help="a tiny budget, for CI: 2 seeds, 16k steps, 8 episodes")
+    ap.add_argument("--quick", action="store_true", help="a tiny budget, for CI: 2 seeds, 16k steps (and 9k per start with --starts), 8 episodes")
     args = ap.parse_args(argv)
     if args.quick:
         args.seeds, args.steps, args.population, args.certify_episodes, args.log_every = 2, 16000, 8, 8, 1
+        if args.starts > 1:  # one population and one choice episode each, then 16000 steps on
+            args.select_at, args.select_episodes = 8000, 1
+            args.steps += args.starts * 9000
     args.task_list = [t.strip() for t in args.tasks.split(",") if t.strip()]
     unknown = [t for t in args.task_list if t not in TASKS]
     if unknown or not args.task_list:

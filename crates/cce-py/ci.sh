@@ -61,6 +61,9 @@ if [ -n "$py310" ]; then
     "$venv310/bin/python" "$bench/run.py" --quick --tasks swimmer,hopper --workers 2 --out "$out"
     "$venv310/bin/python" "$bench/run.py" --quick --tasks swimmer --workers 1 --out "$out-1"
     "$venv310/bin/python" "$bench/check.py" "$out" "$out-1"
+    # The portfolio (--starts): every start learns, the chosen one learns on.
+    "$venv310/bin/python" "$bench/run.py" --quick --tasks hopper --starts 2 --workers 2 --out "$out-starts"
+    "$venv310/bin/python" "$bench/check.py" "$out-starts"
     # merge.py rebuilds the same table from the folder (all but its first line, the time),
     # and refuses a folder given twice.
     "$venv310/bin/python" "$bench/merge.py" --steps 16000 --out "$out-merged" "$out" >/dev/null
