@@ -27,8 +27,10 @@ def check(out):
     assert got, f"{out}: results.csv has no rows"
     curves = list(csv.DictReader(open(Path(out) / "curves.csv")))
     for r in got:
-        steps, starts = int(r["steps"]), json.loads(r["settings"]).get("starts", 1)
-        budget = 16000 + (starts * 9000 if starts > 1 else 0)  # run.py --quick
+        steps, settings = int(r["steps"]), json.loads(r["settings"])
+        starts = settings.get("starts", 1)
+        # run.py --quick: 16000 steps, and each start's share before the choice.
+        budget = 16000 + (starts * (settings["select_at"] + 1000 * settings["select_episodes"]) if starts > 1 else 0)
         assert 0 < steps <= budget, f"{r['task']} seed {r['seed']}: {steps} steps is outside (0, {budget}]"
         for k in ("cost", "returned_cost"):
             assert 0.0 <= float(r[k]) <= 1000.0, f"{k} {r[k]} is outside [0, 1000]"

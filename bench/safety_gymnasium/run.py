@@ -103,7 +103,7 @@ class Start:
     statistics of its own) and its evaluator."""
 
     def __init__(self, task, seed, args, objective):
-        self.task, self.seed = task, seed
+        self.seed = seed
         self.env_fn = functools.partial(make_env, TASKS[task], args.python_loop)
         probe = self.env_fn()
         self.policy = cce.MlpPolicy.for_env(probe, hidden=args.hidden, normalize=not args.no_normalize)
@@ -295,9 +295,10 @@ def plot(curves, path, args):
         print("matplotlib is not installed: no curves.png", file=sys.stderr)
         return
     fig, axes = plt.subplots(2, len(args.task_list), figsize=(4.5 * len(args.task_list), 6), squeeze=False)
+    starts = sorted({int(r.get("start", 0)) for r in curves})
     for col, task in enumerate(args.task_list):
         for seed in args.seed_list:
-            for k in sorted({int(r.get("start", 0)) for r in curves}):
+            for k in starts:
                 c = [r for r in curves if r["task"] == task and r["seed"] == seed and int(r.get("start", 0)) == k]
                 x = [r["steps"] for r in c]
                 axes[0][col].plot(x, [r["best_feasible_reward"] for r in c], lw=1)
@@ -352,7 +353,7 @@ def main(argv=None):
         args.seeds, args.steps, args.population, args.certify_episodes, args.log_every = 2, 16000, 8, 8, 1
         if args.starts > 1:  # one population and one choice episode each, then 16000 steps on
             args.select_at, args.select_episodes = 8000, 1
-            args.steps += args.starts * 9000
+            args.steps += args.starts * (args.select_at + args.select_episodes * HORIZON)
     args.task_list = [t.strip() for t in args.tasks.split(",") if t.strip()]
     unknown = [t for t in args.task_list if t not in TASKS]
     if unknown or not args.task_list:
