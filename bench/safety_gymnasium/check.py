@@ -1,5 +1,6 @@
 """Check a `run.py --quick` output folder (CI): every seed's row is complete and within
-its budget, the saved policies load and act, and, given a second folder run with another
+its budget, the saved policies load, act and give the reported reward and cost again on
+the check's episodes, and, given a second folder run with another
 worker count, the rows of the tasks both ran are the same numbers.
 
     python bench/safety_gymnasium/check.py OUT [OTHER_OUT]
@@ -13,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 import cce
+from run import START_SEED_STRIDE, TASKS, make_env
 
 NUMBERS = ("steps", "iterations", "reward", "cost", "returned_reward", "returned_cost", "ucb")
 
@@ -29,8 +31,9 @@ def check(out):
     for r in got:
         steps, settings = int(r["steps"]), json.loads(r["settings"])
         starts = settings.get("starts", 1)
-        # run.py --quick: 16000 steps, and each start's share before the choice.
+        # run.py --quick: 16000 steps, each start's share before the choice, and the final choice's episodes.
         budget = 16000 + (starts * (settings["select_at"] + 1000 * settings["select_episodes"]) if starts > 1 else 0)
+        budget += (settings.get("final_choice", 0) + 1) * 1000 * settings["select_episodes"] if "final_choice" in settings else 0
         assert 0 < steps <= budget, f"{r['task']} seed {r['seed']}: {steps} steps is outside (0, {budget}]"
         for k in ("cost", "returned_cost"):
             assert 0.0 <= float(r[k]) <= 1000.0, f"{k} {r[k]} is outside [0, 1000]"
@@ -39,6 +42,21 @@ def check(out):
         assert policy.normalizer is not None and policy.normalizer.count > 0
         u = policy.bind(theta)(np.zeros(policy.sizes[0]))
         assert u.shape == (policy.sizes[-1],) and np.all(np.abs(u) <= 1.0)
+        # The saved file is the policy reported: replayed on the same fresh episodes (those of
+        # the chosen start's seed), it gives the same reward and cost (to the last bits of
+        # the mean, which is summed in another order here).
+        start_seed = int(r["seed"]) + START_SEED_STRIDE * int(r["start"])
+        env_fn = lambda: make_env(TASKS[r["task"]])  # noqa: E731
+        probe = env_fn()
+        policy, theta = cce.MlpPolicy.load(Path(out) / f"{r['task']}-seed{r['seed']}.json", probe.action_space)
+        probe.close()
+        evaluator = cce.Evaluator(env_fn, policy, num_workers=1)
+        j, z = evaluator.returns(theta[None, :], seed=cce.certification.certification_seed(start_seed),
+                                 episodes=int(r["fresh_episodes"]))
+        evaluator.close()
+        for name, got_value in (("returned_reward", j.mean()), ("returned_cost", z.mean())):
+            assert np.isclose(got_value, float(r[name]), rtol=1e-12, atol=1e-12), \
+                f"{r['task']} seed {r['seed']}: the saved policy gives {name} {got_value}, the row {r[name]}"
         mine = [c for c in curves if (c["task"], c["seed"]) == (r["task"], r["seed"])]
         # The start that learned on has one curve point per iteration; the others stopped
         # at the choice, and the steps count every start's and the choice's episodes.

@@ -18,7 +18,7 @@ from types import SimpleNamespace
 
 from run import HORIZON, plot, table, write_csv
 
-FLOATS = ("reward", "cost", "best_feasible_reward", "population_reward", "population_cost", "learn_seconds")
+FLOATS = ("reward", "cost", "returned_reward", "returned_cost", "best_feasible_reward", "population_reward", "population_cost", "learn_seconds")
 
 
 def read(path):

@@ -67,8 +67,8 @@ OMNISAFE = {
 
 # The per-step reward for staying alive (Gymnasium's Hopper: healthy_reward = 1, paid at
 # every step until the episode ends). --no-survival-bonus takes it out of the objective
-# CCE learns from, as ARS does (Mania et al. 2018, section 4.2); the reported rewards and
-# the final check always use the env's own reward.
+# CCE learns from, as ARS does (Mania et al. 2018, section 4.2); --bonus-removed B takes
+# out B of it a step. The reported rewards and the final check always use the env's own reward.
 SURVIVAL_BONUS = {"hopper": 1.0}
 
 
@@ -102,13 +102,13 @@ class Start:
     """One independent CCE run on a task: its optimizer, its policy (with observation
     statistics of its own) and its evaluator."""
 
-    def __init__(self, task, seed, args, objective):
+    def __init__(self, task, seed, std, args, objective):
         self.seed = seed
         self.env_fn = functools.partial(make_env, TASKS[task], args.python_loop)
         probe = self.env_fn()
         self.policy = cce.MlpPolicy.for_env(probe, hidden=args.hidden, normalize=not args.no_normalize)
         probe.close()
-        self.opt = cce.CCE(np.zeros(self.policy.num_params), args.std, bound=COST_LIMIT, seed=seed, **settings(args))
+        self.opt = cce.CCE(np.zeros(self.policy.num_params), std, bound=COST_LIMIT, seed=seed, **settings(args))
         self.evaluator = make_evaluator(self.env_fn, self.policy, args, objective)
 
     def iterate(self, bonus):
@@ -118,6 +118,7 @@ class Start:
         ev = self.evaluator.evaluate(thetas, seed=opt.seed, iteration=opt.iteration)
         report = opt.tell(ev.reported, ev.constraints, reported=ev.reported, trajectories=ev.episodes)
         feasible = ev.constraints[:, 0] <= COST_LIMIT
+        self.last = (thetas, ev.reported, feasible)  # for --final-choice
         best = float(ev.reported[feasible].max()) if feasible.any() else float("nan")
         # The population's mean env reward: the objective's mean plus the bonus taken
         # out of it, bonus x the mean episode length (exact: M episodes per sample).
@@ -135,8 +136,34 @@ class Start:
 # The seed of start k of run seed s is s + START_SEED_STRIDE * k (start 0 is the run itself).
 START_SEED_STRIDE = 10_000
 # The stream of the episodes that compare the starts (cce.certification_seed), apart from
-# the certification's own.
+# the certification's own, and that of the episodes of --final-choice.
 SELECTION_STREAM = 0x5E1EC7
+FINAL_STREAM = 0xF1AC40
+# --final-choice keeps a candidate only if its mean cost on the choice episodes plus this many
+# standard errors is within the limit: the final check is on other episodes.
+FINAL_MARGIN_SE = 2.0
+
+
+def final_choice(start, args, log):
+    """The policy to return: the final mean, or one of the `--final-choice` best feasible
+    samples of the last population (their single-episode objective), whichever has the
+    largest objective on `--select-episodes` episodes each among those whose cost there,
+    plus 2 standard errors, is within the limit (the mean if none is). All run under the
+    final observation statistics, which the returned policy keeps. Returns (theta, label)."""
+    thetas, objective, feasible = start.last
+    order = [i for i in np.argsort(-objective, kind="stable") if feasible[i]][: args.final_choice]
+    candidates = np.vstack([start.opt.mean[None, :], thetas[order]])
+    labels = ["mean"] + [f"last population sample {i}" for i in order]
+    seed = cce.certification.certification_seed(start.seed, FINAL_STREAM)
+    j, z = start.evaluator.returns(candidates, seed=seed, episodes=args.select_episodes)
+    cost = z[:, :, 0]
+    upper = cost.mean(axis=1) + FINAL_MARGIN_SE * cost.std(axis=1, ddof=1) / np.sqrt(cost.shape[1])
+    ok = upper <= COST_LIMIT
+    best = int(np.argmax(np.where(ok, j.mean(axis=1), -np.inf))) if ok.any() else 0
+    for i, label in enumerate(labels):
+        log(f"  {label}: objective {j[i].mean():.1f}, cost {cost[i].mean():.2f} (+2 se {upper[i]:.2f})"
+            + (" <- returned" if i == best else ""))
+    return candidates[best], labels[best]
 
 
 def run_one(task, seed, args, log):
@@ -148,9 +175,9 @@ def run_one(task, seed, args, log):
     those within the cost limit (else the smallest cost) learns on with what is left of
     the budget. Every simulated step counts, the selection episodes at 1000 steps each.
     The objective is the one CCE learns from (the reward, or without the survival bonus)."""
-    bonus = SURVIVAL_BONUS.get(task, 0.0) if args.no_survival_bonus else 0.0
+    bonus = SURVIVAL_BONUS.get(task, 0.0) * args.bonus_removed
     objective = functools.partial(reward_without_bonus, bonus) if bonus else None
-    starts = [Start(task, seed + START_SEED_STRIDE * k, args, objective) for k in range(args.starts)]
+    starts = [Start(task, seed + START_SEED_STRIDE * k, args.start_stds[k], args, objective) for k in range(args.starts)]
     steps, curve, start_time = 0, [], time.time()
     per_population = args.population * args.episodes * HORIZON  # at most
 
@@ -187,16 +214,29 @@ def run_one(task, seed, args, log):
                 start.evaluator.close()
         log(f"{task} seed {seed}: start {winner} learns on")
     start = starts[winner]
-    learn(start, winner, args.steps)
+    # --final-choice's episodes, at 1000 steps each, come out of the budget.
+    reserve = (args.final_choice + 1) * args.select_episodes * HORIZON if args.final_choice else 0
+    learn(start, winner, args.steps - reserve)
     opt, policy, evaluator, env_fn = start.opt, start.policy, start.evaluator, start.env_fn
+    theta, label = opt.mean, "mean"
+    if args.final_choice:
+        log(f"{task} seed {seed}: the final choice, {args.select_episodes} episodes each")
+        theta, label = final_choice(start, args, log)
+        steps += reserve
     learn_time = time.time() - start_time
     if objective is not None:  # check the policy on the env's own reward
         evaluator.close()
         evaluator = make_evaluator(env_fn, policy, args)
-    cert = cce.certify_run(opt, evaluator, trajectories=args.certify_episodes, cost_support=SUPPORT)
+    if label == "mean":
+        cert = cce.certify_run(opt, evaluator, trajectories=args.certify_episodes, cost_support=SUPPORT)
+        final = cert["candidates"][0]  # the distribution's final mean
+    else:  # the chosen sample is the one candidate; the final mean is measured on the same episodes
+        cert = cce.certify_policies(evaluator, theta[None, :], COST_LIMIT, seed=opt.seed,
+                                    trajectories=args.certify_episodes, cost_support=SUPPORT, labels=[label])
+        j, z = evaluator.returns(opt.mean[None, :], seed=cert["seed"], episodes=args.certify_episodes)
+        final = dict(objective=mean_and_se(j[0]), constraint=mean_and_se(z[0, :, 0]))
     evaluator.close()
     chosen = cert["candidates"][cert["chosen"]]
-    final = cert["candidates"][0]  # the distribution's final mean
     policy.save(Path(args.out) / f"{task}-seed{seed}.json", cert["theta"])
     row = dict(
         task=task,
@@ -219,9 +259,11 @@ def run_one(task, seed, args, log):
         statement=cert["statement"],
         settings=json.dumps(
             settings(args)
-            | dict(std=args.std, episodes=args.episodes, hidden=list(args.hidden), normalize=not args.no_normalize,
+            | dict(std=args.start_stds[winner] if args.starts > 1 else args.std, episodes=args.episodes, hidden=list(args.hidden), normalize=not args.no_normalize,
                    survival_bonus_removed=bonus, starts=args.starts)
-            | (dict(select_at=args.select_at, select_episodes=args.select_episodes) if args.starts > 1 else {})
+            | (dict(select_at=args.select_at, start_stds=args.start_stds) if args.starts > 1 else {})
+            | (dict(final_choice=args.final_choice) if args.final_choice else {})
+            | (dict(select_episodes=args.select_episodes) if args.starts > 1 or args.final_choice else {})
         ),
     )
     log(
@@ -230,6 +272,10 @@ def run_one(task, seed, args, log):
         f"reward {row['returned_reward']:.1f}, cost {row['returned_cost']:.2f}; {cert['statement']}"
     )
     return row, curve
+
+
+def mean_and_se(x):
+    return dict(mean=float(np.mean(x)), se=float(np.std(x, ddof=1) / np.sqrt(len(x))))
 
 
 def make_evaluator(env_fn, policy, args, objective=None):
@@ -256,7 +302,7 @@ def table(rows, args, time_text):
     `time_text` says how long it took."""
     lines = [
         f"CCE: {args.steps:.3g} learning steps per seed, seeds {args.seed_list}, cost limit {COST_LIMIT:g}; "
-        f"reward and cost of the final mean policy on {args.certify_episodes} fresh episodes "
+        f"reward and cost of the returned policy (the final mean, unless --final-choice) on {args.certify_episodes} fresh episodes "
         f"(mean +- sd over seeds); certified: seeds whose returned candidate is certified. "
         f"{time_text}.",
         "",
@@ -266,8 +312,8 @@ def table(rows, args, time_text):
     ]
     for task in args.task_list:
         mine = [r for r in rows if r["task"] == task]
-        reward = np.array([r["reward"] for r in mine])
-        cost = np.array([r["cost"] for r in mine])
+        reward = np.array([r["returned_reward"] for r in mine])
+        cost = np.array([r["returned_cost"] for r in mine])
         ok = int(np.sum(cost <= COST_LIMIT))
         certified = sum(r["certified"] for r in mine)
         cpo, lag = OMNISAFE["CPO"][task], OMNISAFE["PPO-Lagrangian"][task]
@@ -338,10 +384,18 @@ def main(argv=None):
     ap.add_argument("--no-normalize", action="store_true", help="no observation normalisation")
     ap.add_argument("--no-survival-bonus", action="store_true",
                     help="learn from the reward less Hopper's survival bonus of 1 a step (ARS); reports use the env's reward")
+    ap.add_argument("--bonus-removed", type=float, default=0.0,
+                    help="the part of Hopper's survival bonus taken out of the objective, 0-1 (1: --no-survival-bonus)")
     ap.add_argument("--starts", type=int, default=1,
                     help="a portfolio of K independent starts; the best after --select-at steps each learns on")
+    ap.add_argument("--start-stds", default="",
+                    help="the initial std of each start, e.g. 0.03,0.1,0.3 (default: --std for every start)")
     ap.add_argument("--select-at", type=float, default=2e6, help="learning steps of each start before the choice")
-    ap.add_argument("--select-episodes", type=int, default=5, help="episodes of each start's mean policy for the choice")
+    ap.add_argument("--select-episodes", type=int, default=5,
+                    help="episodes of each start's mean policy for the choice, and of each candidate of --final-choice")
+    ap.add_argument("--final-choice", type=int, default=0,
+                    help="return the best of the final mean and the C best feasible samples of the last population "
+                         "on --select-episodes episodes each (counted as learning steps); 0: the final mean")
     ap.add_argument("--first-seed", type=int, default=0, help="seeds first-seed .. first-seed + seeds - 1")
     ap.add_argument("--certify-episodes", type=int, default=100)
     ap.add_argument("--log-every", type=int, default=10)
@@ -351,9 +405,15 @@ def main(argv=None):
     args = ap.parse_args(argv)
     if args.quick:
         args.seeds, args.steps, args.population, args.certify_episodes, args.log_every = 2, 16000, 8, 8, 1
-        if args.starts > 1:  # one population and one choice episode each, then 16000 steps on
-            args.select_at, args.select_episodes = 8000, 1
+        args.select_episodes = 2 if args.final_choice else 1  # the final choice needs a standard error
+        if args.starts > 1:  # one population and the choice episodes each, then 16000 steps on
+            args.select_at = 8000
             args.steps += args.starts * (args.select_at + args.select_episodes * HORIZON)
+        args.steps += (args.final_choice + 1) * args.select_episodes * HORIZON if args.final_choice else 0
+    if args.no_survival_bonus:
+        args.bonus_removed = 1.0
+    if not 0.0 <= args.bonus_removed <= 1.0:
+        ap.error(f"--bonus-removed ({args.bonus_removed:g}) must lie in [0, 1]")
     args.task_list = [t.strip() for t in args.tasks.split(",") if t.strip()]
     unknown = [t for t in args.task_list if t not in TASKS]
     if unknown or not args.task_list:
@@ -364,9 +424,17 @@ def main(argv=None):
         ap.error(f"--steps ({args.steps:g}) is less than one population ({args.population} x {args.episodes} x 1000)")
     if args.starts < 1 or args.select_episodes < 1:
         ap.error("--starts and --select-episodes must be at least 1")
+    if args.final_choice < 0 or (args.final_choice and args.select_episodes < 2):
+        ap.error("--final-choice must be at least 0, and needs --select-episodes of at least 2 (a standard error)")
     if args.starts > 1 and args.starts * (args.select_at + args.select_episodes * HORIZON) >= args.steps:
         ap.error(f"--starts {args.starts} x (--select-at {args.select_at:g} + {args.select_episodes} episodes) "
                  f"leaves nothing of --steps ({args.steps:g})")
+    try:
+        args.start_stds = [float(x) for x in args.start_stds.split(",") if x.strip()] or [args.std] * args.starts
+    except ValueError:
+        ap.error(f"--start-stds ({args.start_stds!r}) must be numbers separated by commas, e.g. 0.03,0.1,0.3")
+    if len(args.start_stds) != args.starts or min(args.start_stds) <= 0:
+        ap.error(f"--start-stds gives {len(args.start_stds)} stds for --starts {args.starts}; each must be > 0")
     args.seed_list = list(range(args.first_seed, args.first_seed + args.seeds))
     try:
         args.hidden = tuple(int(h) for h in args.hidden.split(",") if h.strip())

@@ -61,8 +61,10 @@ if [ -n "$py310" ]; then
     "$venv310/bin/python" "$bench/run.py" --quick --tasks swimmer,hopper --workers 2 --out "$out"
     "$venv310/bin/python" "$bench/run.py" --quick --tasks swimmer --workers 1 --out "$out-1"
     "$venv310/bin/python" "$bench/check.py" "$out" "$out-1"
-    # The portfolio (--starts): every start learns, the chosen one learns on.
-    "$venv310/bin/python" "$bench/run.py" --quick --tasks hopper --starts 2 --workers 2 --out "$out-starts"
+    # The portfolio (--starts, one initial std each): every start learns, the chosen one
+    # learns on, and the final choice returns the mean or a sample of the last population.
+    "$venv310/bin/python" "$bench/run.py" --quick --tasks hopper --starts 2 --start-stds 0.03,0.1 --final-choice 2 \
+        --workers 2 --out "$out-starts"
     "$venv310/bin/python" "$bench/check.py" "$out-starts"
     # merge.py rebuilds the same table from the folder (all but its first line, the time),
     # and refuses a folder given twice.
