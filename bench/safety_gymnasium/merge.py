@@ -38,10 +38,13 @@ def read(path):
 
 def comparable(settings):
     """A row's settings as a canonical string; runs from before --no-survival-bonus
-    have no `survival_bonus_removed`, which means 0."""
+    have no `survival_bonus_removed`, which means 0. With `start_stds` the stds are
+    those (some runs recorded the chosen start's as `std`)."""
     s = json.loads(settings)
     if s.get("survival_bonus_removed", 0.0) == 0.0:
         s.pop("survival_bonus_removed", None)
+    if "start_stds" in s:
+        s.pop("std", None)
     return json.dumps(s, sort_keys=True)
 
 

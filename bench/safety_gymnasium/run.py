@@ -259,7 +259,7 @@ def run_one(task, seed, args, log):
         statement=cert["statement"],
         settings=json.dumps(
             settings(args)
-            | dict(std=args.start_stds[winner] if args.starts > 1 else args.std, episodes=args.episodes, hidden=list(args.hidden), normalize=not args.no_normalize,
+            | dict(std=args.std, episodes=args.episodes, hidden=list(args.hidden), normalize=not args.no_normalize,
                    survival_bonus_removed=bonus, starts=args.starts)
             | (dict(select_at=args.select_at, start_stds=args.start_stds) if args.starts > 1 else {})
             | (dict(final_choice=args.final_choice) if args.final_choice else {})
