@@ -33,7 +33,8 @@ def check(out):
         starts = settings.get("starts", 1)
         # run.py --quick: 16000 steps, each start's share before the choice, and the final choice's episodes.
         budget = 16000 + (starts * (settings["select_at"] + 1000 * settings["select_episodes"]) if starts > 1 else 0)
-        budget += (settings.get("final_choice", 0) + 1) * 1000 * settings["select_episodes"] if "final_choice" in settings else 0
+        if "final_episodes" in settings:
+            budget += (settings["checkpoints"] + settings["final_choice"]) * 1000 * settings["final_episodes"]
         assert 0 < steps <= budget, f"{r['task']} seed {r['seed']}: {steps} steps is outside (0, {budget}]"
         for k in ("cost", "returned_cost"):
             assert 0.0 <= float(r[k]) <= 1000.0, f"{k} {r[k]} is outside [0, 1000]"

@@ -39,6 +39,8 @@ except ImportError as e:  # pragma: no cover - depends on the interpreter
 import cce
 from cce.velocity import VelocityEnv
 
+import choice
+
 TASKS = {
     "halfcheetah": "SafetyHalfCheetahVelocity-v1",
     "hopper": "SafetyHopperVelocity-v1",
@@ -136,34 +138,8 @@ class Start:
 # The seed of start k of run seed s is s + START_SEED_STRIDE * k (start 0 is the run itself).
 START_SEED_STRIDE = 10_000
 # The stream of the episodes that compare the starts (cce.certification_seed), apart from
-# the certification's own, and that of the episodes of --final-choice.
+# the certification's own.
 SELECTION_STREAM = 0x5E1EC7
-FINAL_STREAM = 0xF1AC40
-# --final-choice keeps a candidate only if its mean cost on the choice episodes plus this many
-# standard errors is within the limit: the final check is on other episodes.
-FINAL_MARGIN_SE = 2.0
-
-
-def final_choice(start, args, log):
-    """The policy to return: the final mean, or one of the `--final-choice` best feasible
-    samples of the last population (their single-episode objective), whichever has the
-    largest objective on `--select-episodes` episodes each among those whose cost there,
-    plus 2 standard errors, is within the limit (the mean if none is). All run under the
-    final observation statistics, which the returned policy keeps. Returns (theta, label)."""
-    thetas, objective, feasible = start.last
-    order = [i for i in np.argsort(-objective, kind="stable") if feasible[i]][: args.final_choice]
-    candidates = np.vstack([start.opt.mean[None, :], thetas[order]])
-    labels = ["mean"] + [f"last population sample {i}" for i in order]
-    seed = cce.certification.certification_seed(start.seed, FINAL_STREAM)
-    j, z = start.evaluator.returns(candidates, seed=seed, episodes=args.select_episodes)
-    cost = z[:, :, 0]
-    upper = cost.mean(axis=1) + FINAL_MARGIN_SE * cost.std(axis=1, ddof=1) / np.sqrt(cost.shape[1])
-    ok = upper <= COST_LIMIT
-    best = int(np.argmax(np.where(ok, j.mean(axis=1), -np.inf))) if ok.any() else 0
-    for i, label in enumerate(labels):
-        log(f"  {label}: objective {j[i].mean():.1f}, cost {cost[i].mean():.2f} (+2 se {upper[i]:.2f})"
-            + (" <- returned" if i == best else ""))
-    return candidates[best], labels[best]
 
 
 def run_one(task, seed, args, log):
@@ -181,12 +157,17 @@ def run_one(task, seed, args, log):
     steps, curve, start_time = 0, [], time.time()
     per_population = args.population * args.episodes * HORIZON  # at most
 
-    def learn(start, k, until):
+    def learn(start, k, until, marks=()):
+        """Learn until the budget `until`; snapshot the mean at the first iteration past each of `marks`."""
         nonlocal steps
+        marks = list(marks)
         while steps + per_population <= until:
             spent, row = start.iterate(bonus)
             steps += spent
             curve.append(dict(task=task, seed=seed, start=k, steps=steps) | row)
+            while marks and steps >= marks[0]:
+                marks.pop(0)
+                checkpoints.append(choice.snapshot(f"mean at {steps:.4g} steps", start.opt.mean, start.policy))
             if row["iteration"] % args.log_every == 0:
                 log(
                     f"{task} seed {seed} start {k}: iteration {row['iteration']}, {steps:.3g} steps, "
@@ -214,14 +195,21 @@ def run_one(task, seed, args, log):
                 start.evaluator.close()
         log(f"{task} seed {seed}: start {winner} learns on")
     start = starts[winner]
-    # --final-choice's episodes, at 1000 steps each, come out of the budget.
-    reserve = (args.final_choice + 1) * args.select_episodes * HORIZON if args.final_choice else 0
-    learn(start, winner, args.steps - reserve)
+    # The final choice's episodes, at 1000 steps each, come out of the budget.
+    reserve = args.final_candidates * args.final_episodes * HORIZON if args.final_candidates > 1 else 0
+    end = args.steps - reserve
+    checkpoints = []
+    learn(start, winner, end, marks=[end - i * args.checkpoint_every for i in range(args.checkpoints - 1, 0, -1)])
     opt, policy, evaluator, env_fn = start.opt, start.policy, start.evaluator, start.env_fn
     theta, label = opt.mean, "mean"
-    if args.final_choice:
-        log(f"{task} seed {seed}: the final choice, {args.select_episodes} episodes each")
-        theta, label = final_choice(start, args, log)
+    if reserve:
+        log(f"{task} seed {seed}: the final choice, {args.final_episodes} episodes each")
+        candidates = [choice.snapshot("mean", opt.mean, policy)] + checkpoints + [
+            choice.snapshot(lbl, th, policy) for lbl, th in choice.last_samples(start.last, args.final_choice)
+        ]
+        best = candidates[choice.choose(candidates, policy, evaluator, seed=start.seed, episodes=args.final_episodes,
+                                        limit=COST_LIMIT, log=log)]
+        theta, label = best.theta, best.label
         steps += reserve
     learn_time = time.time() - start_time
     if objective is not None:  # check the policy on the env's own reward
@@ -230,11 +218,13 @@ def run_one(task, seed, args, log):
     if label == "mean":
         cert = cce.certify_run(opt, evaluator, trajectories=args.certify_episodes, cost_support=SUPPORT)
         final = cert["candidates"][0]  # the distribution's final mean
-    else:  # the chosen sample is the one candidate; the final mean is measured on the same episodes
+    else:  # the chosen one is the one candidate; the final mean is measured on the same episodes
+        cert_seed = cce.certification.certification_seed(opt.seed)
+        j, z = evaluator.returns(opt.mean[None, :], seed=cert_seed, episodes=args.certify_episodes)
+        final = dict(objective=mean_and_se(j[0]), constraint=mean_and_se(z[0, :, 0]))
+        policy.normalizer = best.normalizer  # the returned policy's statistics, checked and saved with it
         cert = cce.certify_policies(evaluator, theta[None, :], COST_LIMIT, seed=opt.seed,
                                     trajectories=args.certify_episodes, cost_support=SUPPORT, labels=[label])
-        j, z = evaluator.returns(opt.mean[None, :], seed=cert["seed"], episodes=args.certify_episodes)
-        final = dict(objective=mean_and_se(j[0]), constraint=mean_and_se(z[0, :, 0]))
     evaluator.close()
     chosen = cert["candidates"][cert["chosen"]]
     policy.save(Path(args.out) / f"{task}-seed{seed}.json", cert["theta"])
@@ -262,8 +252,9 @@ def run_one(task, seed, args, log):
             | dict(std=args.std, episodes=args.episodes, hidden=list(args.hidden), normalize=not args.no_normalize,
                    survival_bonus_removed=bonus, starts=args.starts)
             | (dict(select_at=args.select_at, start_stds=args.start_stds) if args.starts > 1 else {})
-            | (dict(final_choice=args.final_choice) if args.final_choice else {})
-            | (dict(select_episodes=args.select_episodes) if args.starts > 1 or args.final_choice else {})
+            | (dict(select_episodes=args.select_episodes) if args.starts > 1 else {})
+            | (dict(final_choice=args.final_choice, checkpoints=args.checkpoints, checkpoint_every=args.checkpoint_every,
+                    final_episodes=args.final_episodes) if reserve else {})
         ),
     )
     log(
@@ -391,11 +382,15 @@ def main(argv=None):
     ap.add_argument("--start-stds", default="",
                     help="the initial std of each start, e.g. 0.03,0.1,0.3 (default: --std for every start)")
     ap.add_argument("--select-at", type=float, default=2e6, help="learning steps of each start before the choice")
-    ap.add_argument("--select-episodes", type=int, default=5,
-                    help="episodes of each start's mean policy for the choice, and of each candidate of --final-choice")
+    ap.add_argument("--select-episodes", type=int, default=5, help="episodes of each start's mean policy for the choice")
+    ap.add_argument("--checkpoints", type=int, default=1,
+                    help="candidates for the returned policy: the mean at the last C checkpoints, --checkpoint-every "
+                         "steps apart, the final mean the last (1: the final mean alone)")
+    ap.add_argument("--checkpoint-every", type=float, default=5e5)
     ap.add_argument("--final-choice", type=int, default=0,
-                    help="return the best of the final mean and the C best feasible samples of the last population "
-                         "on --select-episodes episodes each (counted as learning steps); 0: the final mean")
+                    help="candidates too: the C best feasible samples of the last population")
+    ap.add_argument("--final-episodes", type=int, default=None,
+                    help="episodes of each candidate for the final choice, counted as learning (default: --select-episodes)")
     ap.add_argument("--first-seed", type=int, default=0, help="seeds first-seed .. first-seed + seeds - 1")
     ap.add_argument("--certify-episodes", type=int, default=100)
     ap.add_argument("--log-every", type=int, default=10)
@@ -403,13 +398,20 @@ def main(argv=None):
                     help="step the envs through env.step in Python instead of cce.velocity's Rust loop (same numbers, slower)")
     ap.add_argument("--quick", action="store_true", help="a tiny budget, for CI: 2 seeds, 16k steps (and 9k per start with --starts), 8 episodes")
     args = ap.parse_args(argv)
+    if args.checkpoints < 1 or args.final_choice < 0 or args.checkpoint_every <= 0:
+        ap.error("--checkpoints must be at least 1, --final-choice at least 0, --checkpoint-every above 0")
+    args.final_candidates = args.checkpoints + args.final_choice
+    if args.final_episodes is None:
+        args.final_episodes = args.select_episodes
     if args.quick:
         args.seeds, args.steps, args.population, args.certify_episodes, args.log_every = 2, 16000, 8, 8, 1
-        args.select_episodes = 2 if args.final_choice else 1  # the final choice needs a standard error
+        args.select_episodes, args.checkpoint_every = 1, 8000
+        args.final_episodes = 2  # a standard error needs two
         if args.starts > 1:  # one population and the choice episodes each, then 16000 steps on
             args.select_at = 8000
             args.steps += args.starts * (args.select_at + args.select_episodes * HORIZON)
-        args.steps += (args.final_choice + 1) * args.select_episodes * HORIZON if args.final_choice else 0
+        if args.final_candidates > 1:
+            args.steps += args.final_candidates * args.final_episodes * HORIZON
     if args.no_survival_bonus:
         args.bonus_removed = 1.0
     if not 0.0 <= args.bonus_removed <= 1.0:
@@ -424,8 +426,8 @@ def main(argv=None):
         ap.error(f"--steps ({args.steps:g}) is less than one population ({args.population} x {args.episodes} x 1000)")
     if args.starts < 1 or args.select_episodes < 1:
         ap.error("--starts and --select-episodes must be at least 1")
-    if args.final_choice < 0 or (args.final_choice and args.select_episodes < 2):
-        ap.error("--final-choice must be at least 0, and needs --select-episodes of at least 2 (a standard error)")
+    if args.final_candidates > 1 and args.final_episodes < 2:
+        ap.error("the final choice needs --final-episodes of at least 2 (a standard error)")
     if args.starts > 1 and args.starts * (args.select_at + args.select_episodes * HORIZON) >= args.steps:
         ap.error(f"--starts {args.starts} x (--select-at {args.select_at:g} + {args.select_episodes} episodes) "
                  f"leaves nothing of --steps ({args.steps:g})")

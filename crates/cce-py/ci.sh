@@ -63,7 +63,7 @@ if [ -n "$py310" ]; then
     "$venv310/bin/python" "$bench/check.py" "$out" "$out-1"
     # The portfolio (--starts, one initial std each): every start learns, the chosen one
     # learns on, and the final choice returns the mean or a sample of the last population.
-    "$venv310/bin/python" "$bench/run.py" --quick --tasks hopper --starts 2 --start-stds 0.03,0.1 --final-choice 2 \
+    "$venv310/bin/python" "$bench/run.py" --quick --tasks hopper --starts 2 --start-stds 0.03,0.1 --checkpoints 2 --final-choice 1 \
         --workers 2 --out "$out-starts"
     "$venv310/bin/python" "$bench/check.py" "$out-starts"
     # merge.py rebuilds the same table from the folder (all but its first line, the time),
