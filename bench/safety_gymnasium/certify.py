@@ -25,7 +25,6 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
 
 from run import COST_LIMIT, SUPPORT, TASKS, make_env, write_csv
 

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 import cce
-from run import START_SEED_STRIDE, TASKS, make_env
+from run import TASKS, make_env
 
 NUMBERS = ("steps", "iterations", "reward", "cost", "returned_reward", "returned_cost", "ucb")
 
@@ -34,7 +34,7 @@ def check(out):
         # run.py --quick: 16000 steps, each start's share before the choice, and the final choice's episodes.
         budget = 16000 + (starts * (settings["select_at"] + 1000 * settings["select_episodes"]) if starts > 1 else 0)
         if "final_episodes" in settings:
-            budget += (settings["checkpoints"] + settings["final_choice"]) * 1000 * settings["final_episodes"]
+            budget += (settings["checkpoints"] + settings.get("final_choice", 0)) * 1000 * settings["final_episodes"]
         assert 0 < steps <= budget, f"{r['task']} seed {r['seed']}: {steps} steps is outside (0, {budget}]"
         for k in ("cost", "returned_cost"):
             assert 0.0 <= float(r[k]) <= 1000.0, f"{k} {r[k]} is outside [0, 1000]"
@@ -46,7 +46,7 @@ def check(out):
         # The saved file is the policy reported: replayed on the same fresh episodes (those of
         # the chosen start's seed), it gives the same reward and cost (to the last bits of
         # the mean, which is summed in another order here).
-        start_seed = int(r["seed"]) + START_SEED_STRIDE * int(r["start"])
+        start_seed = cce.portfolio.start_seed(int(r["seed"]), int(r["start"]))
         env_fn = lambda: make_env(TASKS[r["task"]])  # noqa: E731
         probe = env_fn()
         policy, theta = cce.MlpPolicy.load(Path(out) / f"{r['task']}-seed{r['seed']}.json", probe.action_space)

@@ -37,14 +37,20 @@ def read(path):
 
 
 def comparable(settings):
-    """A row's settings as a canonical string; runs from before --no-survival-bonus
-    have no `survival_bonus_removed`, which means 0. With `start_stds` the stds are
-    those (some runs recorded the chosen start's as `std`)."""
+    """A row's settings as a canonical string, so that runs recorded by older versions of
+    run.py compare with today's: no `survival_bonus_removed` means 0; the initial stds are
+    `stds` (older runs: `start_stds`, or `std` for a single start; some recorded the
+    chosen start's as `std`); `final_choice` 0 (no samples among the candidates) is
+    today's only choice."""
     s = json.loads(settings)
     if s.get("survival_bonus_removed", 0.0) == 0.0:
         s.pop("survival_bonus_removed", None)
-    if "start_stds" in s:
-        s.pop("std", None)
+    if "stds" not in s:
+        s["stds"] = s.pop("start_stds", None) or [s["std"]] * s.get("starts", 1)
+    s.pop("std", None)
+    s.setdefault("starts", len(s["stds"]))
+    if s.get("final_choice", 0) == 0:
+        s.pop("final_choice", None)
     return json.dumps(s, sort_keys=True)
 
 

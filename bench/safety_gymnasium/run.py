@@ -6,14 +6,14 @@
 Per task and seed: a linear policy u = tanh(W (o - mean) / std + b) with running
 observation normalisation (ARS V2), searched by `cce.CCE` (ask/tell) with M episodes of
 1000 steps per sample; the constraint is the mean episode cost H <= 25 (OmniSafe's cost
-limit). Every simulated step of learning counts against `--steps`: a run stops before
-the first population that would not fit. The returned policy is then chosen and
-certified as the nav runs are (`cce.certify_run`: the final mean and the archive,
-re-evaluated on K fresh episodes, cost support [0, 1000]); those episodes are not
-learning steps and are reported apart. Writes DIR/results.csv, DIR/curves.csv, DIR/table.md (also printed),
-DIR/curves.png and DIR/<task>-seed<s>.json (the returned policy and its normaliser).
-`--starts K` spends the budget as a portfolio of K independent starts, of which the
-best after `--select-at` steps each learns on (`run_one`).
+limit). The budget `--steps` is spent by `cce.portfolio.search`: one start per `--stds`
+value, the best after `--select-at` steps each learning on, and the returned policy
+chosen among the last `--checkpoints` means on `--final-episodes` episodes. Every
+simulated step counts against `--steps`. The returned policy is then certified on K
+fresh episodes (`--certify-episodes`, cost support [0, 1000]), which are not learning
+steps and are reported apart. Writes DIR/results.csv, DIR/curves.csv, DIR/table.md (also
+printed), DIR/curves.png and DIR/<task>-seed<s>.json (the returned policy and its
+normaliser). `--stds 0.03 --checkpoints 1` is a single run that returns its final mean.
 The episodes run in Rust (`cce.velocity`, the same episodes as `env.step` bit for bit;
 `--python-loop` steps through `env.step` instead). Needs Python 3.10 with `pip install "./crates/cce-py[safety]"` (see README.md).
 """
@@ -38,8 +38,6 @@ except ImportError as e:  # pragma: no cover - depends on the interpreter
 
 import cce
 from cce.velocity import VelocityEnv
-
-import choice
 
 TASKS = {
     "halfcheetah": "SafetyHalfCheetahVelocity-v1",
@@ -100,145 +98,83 @@ def settings(args):
     )
 
 
-class Start:
-    """One independent CCE run on a task: its optimizer, its policy (with observation
-    statistics of its own) and its evaluator."""
-
-    def __init__(self, task, seed, std, args, objective):
-        self.seed = seed
-        self.env_fn = functools.partial(make_env, TASKS[task], args.python_loop)
-        probe = self.env_fn()
-        self.policy = cce.MlpPolicy.for_env(probe, hidden=args.hidden, normalize=not args.no_normalize)
-        probe.close()
-        self.opt = cce.CCE(np.zeros(self.policy.num_params), std, bound=COST_LIMIT, seed=seed, **settings(args))
-        self.evaluator = make_evaluator(self.env_fn, self.policy, args, objective)
-
-    def iterate(self, bonus):
-        """One ask/evaluate/tell; returns (steps simulated, curve row without task/seed)."""
-        opt = self.opt
-        thetas = opt.ask()
-        ev = self.evaluator.evaluate(thetas, seed=opt.seed, iteration=opt.iteration)
-        report = opt.tell(ev.reported, ev.constraints, reported=ev.reported, trajectories=ev.episodes)
-        feasible = ev.constraints[:, 0] <= COST_LIMIT
-        self.last = (thetas, ev.reported, feasible)  # for --final-choice
-        best = float(ev.reported[feasible].max()) if feasible.any() else float("nan")
-        # The population's mean env reward: the objective's mean plus the bonus taken
-        # out of it, bonus x the mean episode length (exact: M episodes per sample).
-        population_reward = report["population_reported"] + bonus * ev.steps / ev.trajectories
-        return ev.steps, dict(
-            iteration=report["iteration"],
-            feasible_fraction=report["feasible_fraction"],
-            population_reward=population_reward,
-            population_cost=report["population_constraints"][0],
-            best_feasible_reward=best,
-            max_std=report["max_std"],
-        )
-
-
-# The seed of start k of run seed s is s + START_SEED_STRIDE * k (start 0 is the run itself).
-START_SEED_STRIDE = 10_000
-# The stream of the episodes that compare the starts (cce.certification_seed), apart from
-# the certification's own.
-SELECTION_STREAM = 0x5E1EC7
+def make_start(task, seed, std, args, objective):
+    """One independent CCE run on a task (`cce.portfolio.Start`): its optimizer, its policy
+    (with observation statistics of its own) and its evaluator."""
+    env_fn = functools.partial(make_env, TASKS[task], args.python_loop)
+    probe = env_fn()
+    policy = cce.MlpPolicy.for_env(probe, hidden=args.hidden, normalize=not args.no_normalize)
+    probe.close()
+    opt = cce.CCE(np.zeros(policy.num_params), std, bound=COST_LIMIT, seed=seed, **settings(args))
+    return cce.portfolio.Start(opt, policy, make_evaluator(env_fn, policy, args, objective))
 
 
 def run_one(task, seed, args, log):
-    """Learn on one task and seed; return (result row, curve rows).
-
-    With `--starts K` > 1 the budget is spent as a portfolio: K independent starts (seeds
-    seed + 10000 k) learn `--select-at` steps each; each one's mean policy then plays
-    `--select-episodes` episodes, and the start whose mean has the largest reward among
-    those within the cost limit (else the smallest cost) learns on with what is left of
-    the budget. Every simulated step counts, the selection episodes at 1000 steps each.
-    The objective is the one CCE learns from (the reward, or without the survival bonus)."""
+    """Learn on one task and seed with `cce.portfolio.search` (one start per `--stds`; the
+    returned policy chosen among `--checkpoints` means), then check the returned policy on
+    fresh episodes; return (result row, curve rows). The objective is the one CCE learns
+    from (the reward, or without the survival bonus); the check uses the env's reward."""
     bonus = SURVIVAL_BONUS.get(task, 0.0) * args.bonus_removed
     objective = functools.partial(reward_without_bonus, bonus) if bonus else None
-    starts = [Start(task, seed + START_SEED_STRIDE * k, args.start_stds[k], args, objective) for k in range(args.starts)]
-    steps, curve, start_time = 0, [], time.time()
-    per_population = args.population * args.episodes * HORIZON  # at most
+    starts = [make_start(task, cce.portfolio.start_seed(seed, k), std, args, objective) for k, std in enumerate(args.stds)]
+    curve, start_time = [], time.time()
 
-    def learn(start, k, until, marks=()):
-        """Learn until the budget `until`; snapshot the mean at the first iteration past each of `marks`."""
-        nonlocal steps
-        marks = list(marks)
-        while steps + per_population <= until:
-            spent, row = start.iterate(bonus)
-            steps += spent
-            curve.append(dict(task=task, seed=seed, start=k, steps=steps) | row)
-            while marks and steps >= marks[0]:
-                marks.pop(0)
-                checkpoints.append(choice.snapshot(f"mean at {steps:.4g} steps", start.opt.mean, start.policy))
-            if row["iteration"] % args.log_every == 0:
-                log(
-                    f"{task} seed {seed} start {k}: iteration {row['iteration']}, {steps:.3g} steps, "
-                    f"feasible {row['feasible_fraction']:.2f}, reward {row['population_reward']:.1f}, "
-                    f"cost {row['population_cost']:.1f}, best feasible {row['best_feasible_reward']:.1f}, "
-                    f"{time.time() - start_time:.0f} s"
-                )
+    def on_iteration(k, steps, report, ev):
+        feasible = ev.constraints[:, 0] <= COST_LIMIT
+        # The population's mean env reward: the objective's mean plus the bonus taken
+        # out of it, bonus x the mean episode length (exact: M episodes per sample).
+        row = dict(
+            task=task, seed=seed, start=k, steps=steps,
+            iteration=report["iteration"],
+            feasible_fraction=report["feasible_fraction"],
+            population_reward=report["population_reported"] + bonus * ev.steps / ev.trajectories,
+            population_cost=report["population_constraints"][0],
+            best_feasible_reward=float(ev.reported[feasible].max()) if feasible.any() else float("nan"),
+            max_std=report["max_std"],
+        )
+        curve.append(row)
+        if row["iteration"] % args.log_every == 0:
+            log(f"{task} seed {seed} start {k}: iteration {row['iteration']}, {steps:.3g} steps, "
+                f"feasible {row['feasible_fraction']:.2f}, reward {row['population_reward']:.1f}, "
+                f"cost {row['population_cost']:.1f}, best feasible {row['best_feasible_reward']:.1f}, "
+                f"{time.time() - start_time:.0f} s")
 
-    winner = 0
-    if args.starts > 1:
-        for k, start in enumerate(starts):
-            learn(start, k, steps + args.select_at)
-        scores = []
-        for k, start in enumerate(starts):
-            sel_seed = cce.certification.certification_seed(start.seed, SELECTION_STREAM)
-            j, z = start.evaluator.returns(start.opt.mean[None, :], seed=sel_seed, episodes=args.select_episodes)
-            steps += args.select_episodes * HORIZON  # an upper bound: Hopper's episodes may end sooner
-            objective_mean, cost = float(j.mean()), float(z.mean())
-            scores.append((cost <= COST_LIMIT, objective_mean if cost <= COST_LIMIT else -cost))
-            log(f"{task} seed {seed} start {k}: mean policy on {args.select_episodes} episodes: "
-                f"objective {objective_mean:.1f}, cost {cost:.2f}")
-        winner = max(range(args.starts), key=lambda k: scores[k])
-        for k, start in enumerate(starts):
-            if k != winner:
-                start.evaluator.close()
-        log(f"{task} seed {seed}: start {winner} learns on")
-    start = starts[winner]
-    # The final choice's episodes, at 1000 steps each, come out of the budget.
-    reserve = args.final_candidates * args.final_episodes * HORIZON if args.final_candidates > 1 else 0
-    end = args.steps - reserve
-    checkpoints = []
-    learn(start, winner, end, marks=[end - i * args.checkpoint_every for i in range(args.checkpoints - 1, 0, -1)])
-    opt, policy, evaluator, env_fn = start.opt, start.policy, start.evaluator, start.env_fn
-    theta, label = opt.mean, "mean"
-    if reserve:
-        log(f"{task} seed {seed}: the final choice, {args.final_episodes} episodes each")
-        candidates = [choice.snapshot("mean", opt.mean, policy)] + checkpoints + [
-            choice.snapshot(lbl, th, policy) for lbl, th in choice.last_samples(start.last, args.final_choice)
-        ]
-        best = candidates[choice.choose(candidates, policy, evaluator, seed=start.seed, episodes=args.final_episodes,
-                                        limit=COST_LIMIT, log=log)]
-        theta, label = best.theta, best.label
-        steps += reserve
+    result = cce.portfolio.search(
+        starts, budget=args.steps, episode_steps=HORIZON, population_steps=args.population * args.episodes * HORIZON,
+        bound=COST_LIMIT, select_at=args.select_at, select_episodes=args.select_episodes,
+        checkpoints=args.checkpoints, checkpoint_every=args.checkpoint_every, final_episodes=args.final_episodes,
+        on_iteration=on_iteration, log=lambda msg: log(f"{task} seed {seed}: {msg}"),
+    )
     learn_time = time.time() - start_time
+    start, returned = result.start, result.returned
+    opt, policy, evaluator = start.opt, start.policy, start.evaluator
     if objective is not None:  # check the policy on the env's own reward
         evaluator.close()
-        evaluator = make_evaluator(env_fn, policy, args)
-    if label == "mean":
+        evaluator = make_evaluator(evaluator.env_fn, policy, args)
+    if result.chosen == 0:  # the final mean
         cert = cce.certify_run(opt, evaluator, trajectories=args.certify_episodes, cost_support=SUPPORT)
         final = cert["candidates"][0]  # the distribution's final mean
     else:  # the chosen one is the one candidate; the final mean is measured on the same episodes
         cert_seed = cce.certification.certification_seed(opt.seed)
         j, z = evaluator.returns(opt.mean[None, :], seed=cert_seed, episodes=args.certify_episodes)
         final = dict(objective=mean_and_se(j[0]), constraint=mean_and_se(z[0, :, 0]))
-        policy.normalizer = best.normalizer  # the returned policy's statistics, checked and saved with it
-        cert = cce.certify_policies(evaluator, theta[None, :], COST_LIMIT, seed=opt.seed,
-                                    trajectories=args.certify_episodes, cost_support=SUPPORT, labels=[label])
+        policy.normalizer = returned.normalizer  # the returned policy's statistics, checked and saved with it
+        cert = cce.certify_policies(evaluator, returned.theta[None, :], COST_LIMIT, seed=opt.seed,
+                                    trajectories=args.certify_episodes, cost_support=SUPPORT, labels=[returned.label])
     evaluator.close()
     chosen = cert["candidates"][cert["chosen"]]
     policy.save(Path(args.out) / f"{task}-seed{seed}.json", cert["theta"])
     row = dict(
         task=task,
         seed=seed,
-        steps=steps,
+        steps=result.steps,
         iterations=opt.iteration - 1,
         learn_seconds=round(learn_time, 1),
         reward=final["objective"]["mean"],
         reward_se=final["objective"]["se"],
         cost=final["constraint"]["mean"],
         cost_se=final["constraint"]["se"],
-        start=winner,
+        start=result.winner,
         returned=chosen["label"],
         returned_reward=chosen["objective"]["mean"],
         returned_cost=chosen["constraint"]["mean"],
@@ -249,16 +185,15 @@ def run_one(task, seed, args, log):
         statement=cert["statement"],
         settings=json.dumps(
             settings(args)
-            | dict(std=args.std, episodes=args.episodes, hidden=list(args.hidden), normalize=not args.no_normalize,
-                   survival_bonus_removed=bonus, starts=args.starts)
-            | (dict(select_at=args.select_at, start_stds=args.start_stds) if args.starts > 1 else {})
-            | (dict(select_episodes=args.select_episodes) if args.starts > 1 else {})
-            | (dict(final_choice=args.final_choice, checkpoints=args.checkpoints, checkpoint_every=args.checkpoint_every,
-                    final_episodes=args.final_episodes) if reserve else {})
+            | dict(episodes=args.episodes, hidden=list(args.hidden), normalize=not args.no_normalize,
+                   survival_bonus_removed=bonus, starts=len(args.stds), stds=args.stds)
+            | (dict(select_at=args.select_at, select_episodes=args.select_episodes) if len(args.stds) > 1 else {})
+            | (dict(checkpoints=args.checkpoints, checkpoint_every=args.checkpoint_every,
+                    final_episodes=args.final_episodes) if args.checkpoints > 1 else {})
         ),
     )
     log(
-        f"{task} seed {seed}: done in {learn_time:.0f} s, {steps} steps; final mean: reward {row['reward']:.1f}, "
+        f"{task} seed {seed}: done in {learn_time:.0f} s, {result.steps} steps; final mean: reward {row['reward']:.1f}, "
         f"cost {row['cost']:.2f} on {args.certify_episodes} fresh episodes; returned {chosen['label']}: "
         f"reward {row['returned_reward']:.1f}, cost {row['returned_cost']:.2f}; {cert['statement']}"
     )
@@ -293,7 +228,7 @@ def table(rows, args, time_text):
     `time_text` says how long it took."""
     lines = [
         f"CCE: {args.steps:.3g} learning steps per seed, seeds {args.seed_list}, cost limit {COST_LIMIT:g}; "
-        f"reward and cost of the returned policy (the final mean, unless --final-choice) on {args.certify_episodes} fresh episodes "
+        f"reward and cost of the returned policy on {args.certify_episodes} fresh episodes "
         f"(mean +- sd over seeds); certified: seeds whose returned candidate is certified. "
         f"{time_text}.",
         "",
@@ -361,12 +296,10 @@ def main(argv=None):
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--ray", action="store_true", help="evaluate on Ray (cce.ray.RayEvaluator)")
     # The settings of the pilots on seed 100 (README.md): sep_cma with CMA-ES's suggested
-    # rho = 0.5, alpha = 1 did better than the paper's update on 2 of 3 tasks, and an
-    # initial std of 0.03 (ARS's noise on HalfCheetah) did better than 0.5 or 0.1 on 2 of 3.
+    # rho = 0.5, alpha = 1 did better than the paper's update on 2 of 3 tasks.
     ap.add_argument("--population", type=int, default=20, help="CCE's n")
     ap.add_argument("--rho", type=float, default=0.5)
     ap.add_argument("--alpha", type=float, default=1.0)
-    ap.add_argument("--std", type=float, default=0.03, help="initial standard deviation")
     ap.add_argument("--covariance", default="sep_cma")
     ap.add_argument("--variance-floor", type=float, default=1e-4)
     ap.add_argument("--episodes", type=int, default=1, help="M, episodes per sample")
@@ -377,41 +310,43 @@ def main(argv=None):
                     help="learn from the reward less Hopper's survival bonus of 1 a step (ARS); reports use the env's reward")
     ap.add_argument("--bonus-removed", type=float, default=0.0,
                     help="the part of Hopper's survival bonus taken out of the objective, 0-1 (1: --no-survival-bonus)")
-    ap.add_argument("--starts", type=int, default=1,
-                    help="a portfolio of K independent starts; the best after --select-at steps each learns on")
-    ap.add_argument("--start-stds", default="",
-                    help="the initial std of each start, e.g. 0.03,0.1,0.3 (default: --std for every start)")
+    # One start per std (0.03, ARS's noise on HalfCheetah, did best of one start on 2 of 3
+    # tasks; Hopper needs the wider ones to move), and the returned policy chosen among
+    # eight checkpoints: the robust setting of README.md, measured on seeds 0-4 and 5-9.
+    ap.add_argument("--stds", default="0.03,0.1,0.3",
+                    help="the initial std of each start of the portfolio (one value: a single run)")
     ap.add_argument("--select-at", type=float, default=2e6, help="learning steps of each start before the choice")
     ap.add_argument("--select-episodes", type=int, default=5, help="episodes of each start's mean policy for the choice")
-    ap.add_argument("--checkpoints", type=int, default=1,
+    ap.add_argument("--checkpoints", type=int, default=8,
                     help="candidates for the returned policy: the mean at the last C checkpoints, --checkpoint-every "
                          "steps apart, the final mean the last (1: the final mean alone)")
     ap.add_argument("--checkpoint-every", type=float, default=5e5)
-    ap.add_argument("--final-choice", type=int, default=0,
-                    help="candidates too: the C best feasible samples of the last population")
-    ap.add_argument("--final-episodes", type=int, default=None,
-                    help="episodes of each candidate for the final choice, counted as learning (default: --select-episodes)")
+    ap.add_argument("--final-episodes", type=int, default=20,
+                    help="episodes of each candidate for the final choice, counted as learning")
     ap.add_argument("--first-seed", type=int, default=0, help="seeds first-seed .. first-seed + seeds - 1")
     ap.add_argument("--certify-episodes", type=int, default=100)
     ap.add_argument("--log-every", type=int, default=10)
     ap.add_argument("--python-loop", action="store_true",
                     help="step the envs through env.step in Python instead of cce.velocity's Rust loop (same numbers, slower)")
-    ap.add_argument("--quick", action="store_true", help="a tiny budget, for CI: 2 seeds, 16k steps (and 9k per start with --starts), 8 episodes")
+    ap.add_argument("--quick", action="store_true", help="a tiny budget, for CI: 2 seeds, 16k steps (and 9k per start, 2k per checkpoint), 8 episodes")
     args = ap.parse_args(argv)
-    if args.checkpoints < 1 or args.final_choice < 0 or args.checkpoint_every <= 0:
-        ap.error("--checkpoints must be at least 1, --final-choice at least 0, --checkpoint-every above 0")
-    args.final_candidates = args.checkpoints + args.final_choice
-    if args.final_episodes is None:
-        args.final_episodes = args.select_episodes
+    try:
+        args.stds = [float(x) for x in args.stds.split(",") if x.strip()]
+    except ValueError:
+        ap.error(f"--stds ({args.stds!r}) must be numbers separated by commas, e.g. 0.03,0.1,0.3")
+    if not args.stds or min(args.stds) <= 0:
+        ap.error(f"--stds ({args.stds}) needs at least one std, each > 0")
+    if args.checkpoints < 1 or args.checkpoint_every <= 0:
+        ap.error("--checkpoints must be at least 1 and --checkpoint-every above 0")
     if args.quick:
         args.seeds, args.steps, args.population, args.certify_episodes, args.log_every = 2, 16000, 8, 8, 1
         args.select_episodes, args.checkpoint_every = 1, 8000
         args.final_episodes = 2  # a standard error needs two
-        if args.starts > 1:  # one population and the choice episodes each, then 16000 steps on
+        if len(args.stds) > 1:  # one population and the choice episodes each, then 16000 steps on
             args.select_at = 8000
-            args.steps += args.starts * (args.select_at + args.select_episodes * HORIZON)
-        if args.final_candidates > 1:
-            args.steps += args.final_candidates * args.final_episodes * HORIZON
+            args.steps += len(args.stds) * (args.select_at + args.select_episodes * HORIZON)
+        if args.checkpoints > 1:
+            args.steps += args.checkpoints * args.final_episodes * HORIZON
     if args.no_survival_bonus:
         args.bonus_removed = 1.0
     if not 0.0 <= args.bonus_removed <= 1.0:
@@ -424,19 +359,14 @@ def main(argv=None):
         ap.error("--seeds, --workers, --episodes and --certify-episodes must be at least 1")
     if args.steps < args.population * args.episodes * HORIZON:
         ap.error(f"--steps ({args.steps:g}) is less than one population ({args.population} x {args.episodes} x 1000)")
-    if args.starts < 1 or args.select_episodes < 1:
-        ap.error("--starts and --select-episodes must be at least 1")
-    if args.final_candidates > 1 and args.final_episodes < 2:
+    if args.select_episodes < 1:
+        ap.error("--select-episodes must be at least 1")
+    if args.checkpoints > 1 and args.final_episodes < 2:
         ap.error("the final choice needs --final-episodes of at least 2 (a standard error)")
-    if args.starts > 1 and args.starts * (args.select_at + args.select_episodes * HORIZON) >= args.steps:
-        ap.error(f"--starts {args.starts} x (--select-at {args.select_at:g} + {args.select_episodes} episodes) "
-                 f"leaves nothing of --steps ({args.steps:g})")
-    try:
-        args.start_stds = [float(x) for x in args.start_stds.split(",") if x.strip()] or [args.std] * args.starts
-    except ValueError:
-        ap.error(f"--start-stds ({args.start_stds!r}) must be numbers separated by commas, e.g. 0.03,0.1,0.3")
-    if len(args.start_stds) != args.starts or min(args.start_stds) <= 0:
-        ap.error(f"--start-stds gives {len(args.start_stds)} stds for --starts {args.starts}; each must be > 0")
+    starts, reserve = len(args.stds), (args.checkpoints * args.final_episodes * HORIZON if args.checkpoints > 1 else 0)
+    if (starts * (args.select_at + args.select_episodes * HORIZON) if starts > 1 else 0) + reserve >= args.steps:
+        ap.error(f"{starts} starts x (--select-at {args.select_at:g} + {args.select_episodes} episodes) and the final "
+                 f"choice's {reserve} steps leave nothing of --steps ({args.steps:g})")
     args.seed_list = list(range(args.first_seed, args.first_seed + args.seeds))
     try:
         args.hidden = tuple(int(h) for h in args.hidden.split(",") if h.strip())

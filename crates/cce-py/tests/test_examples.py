@@ -37,3 +37,20 @@ def test_bench_example_runs():
     for key in ("python_diag_ms", "python_full_ms", "local_1_episodes_per_s", "local_2_episodes_per_s",
                 "nav_gym_1_episodes_per_s", "nav_batched_env_steps_per_s"):
         assert math.isfinite(figures[key]) and figures[key] > 0, (key, figures[key])
+
+
+def test_portfolio_example_runs():
+    out = subprocess.run(
+        [
+            sys.executable,
+            str(EXAMPLES / "portfolio.py"),
+            *("--budget", "120000", "--select-at", "20000", "--checkpoint-every", "10000"),
+            *("--workers", "2", "--certify-trajectories", "20"),
+        ],
+        check=True,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    ).stdout
+    assert "start 2: mean policy on 5 episodes" in out and "learns on" in out and "<- returned" in out
+    assert "on 20 fresh trajectories, empirical Bernstein, best of 1 candidate" in out

@@ -10,6 +10,9 @@
   the same fresh trajectories, is certified (H <= UCB <= d with confidence 1 - delta);
   `certify_run(opt, evaluator)` re-evaluates a run's final mean and archive and
   certifies them, `format_certificate` prints the result.
+- `cce.portfolio.search(starts, budget=...)`: a robust search on one budget of steps,
+  several starts of which the best learns on, and the returned policy chosen among
+  checkpoints of its mean.
 - `cce.envs` (the built-in scenarios as Gymnasium environments; needs gymnasium) and
   `cce.ray` (`RayEvaluator`; needs ray) load on first use: `import cce` is enough.
 """
@@ -17,6 +20,7 @@
 import importlib
 
 from ._core import CCE, certify, derive_seed
+from . import portfolio
 from .certification import certification_seed, certify_policies, certify_run, format_certificate
 from .evaluate import Evaluations, Evaluator, Trajectory, episode_seed, run_episode, step
 from .optimize import OptimizeResult, optimize
@@ -45,6 +49,7 @@ __all__ = [
     "certification_seed",
     "format_certificate",
     "optimize",
+    "portfolio",
     "OptimizeResult",
     "MlpPolicy",
     "Normalizer",

@@ -1,0 +1,218 @@
+"""A robust search: a portfolio of starts, and a returned policy chosen among checkpoints.
+
+One CCE run can settle in a poor local optimum (a standing hopper) or end on a policy
+whose cost sits on the limit. `search` spends one budget of simulated steps as follows:
+
+1. **Starts.** Each start (its own optimizer, often with its own initial std, its policy
+   and its evaluator) learns `select_at` steps, one after the other.
+2. **The choice of a start.** Each start's mean policy plays `select_episodes` episodes
+   (seeds from `certification_seed(start seed, SELECTION_STREAM)`). The start with the
+   largest mean objective among those whose mean cost is within the bound learns on
+   with the rest of the budget; if none is within, the one with the smallest cost.
+3. **The returned policy.** The candidates are the final mean and the means at the
+   `checkpoints - 1` moments before it, `checkpoint_every` steps apart, each kept with a
+   copy of the observation statistics of its moment (they are part of that policy). Each
+   plays the same `final_episodes` episodes (`FINAL_STREAM`). The one with the largest
+   mean objective among those whose mean cost plus `MARGIN_SE` standard errors is within
+   the bound is returned, else the one with the smallest such bound.
+
+Every simulated step counts against the budget. A population counts at its upper bound
+(`population_steps`) when deciding whether it still fits, and at its actual steps once
+run; the choice episodes count at `episode_steps` each, and the final choice's are set
+aside up front.
+An iteration tells the optimizer G = the mean objective over the sample's M episodes.
+The returned candidate is not certified here: that needs other, fresh episodes
+(`cce.certify_policies`).
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass, field
+from typing import Callable, List, Optional
+
+import numpy as np
+
+from .certification import certification_seed
+
+# The seed of start k of run seed s (start 0 is the run itself).
+START_SEED_STRIDE = 10_000
+# The streams (`certification_seed`) of the episodes that compare the starts and of the
+# final choice's, apart from each other and from the certification's own.
+SELECTION_STREAM = 0x5E1EC7
+FINAL_STREAM = 0xF1AC40
+# A candidate qualifies only if its mean cost plus this many standard errors is within
+# the bound: the check that follows is on other episodes.
+MARGIN_SE = 2.0
+
+
+def start_seed(seed: int, k: int) -> int:
+    """The seed of start `k` of run seed `seed`."""
+    return seed + START_SEED_STRIDE * k
+
+
+@dataclass
+class Start:
+    """One independent CCE run: its optimizer, its policy (with observation statistics of
+    its own, if it normalises) and its evaluator (`cce.Evaluator` or `RayEvaluator`)."""
+
+    opt: object
+    policy: object
+    evaluator: object
+
+
+@dataclass
+class Candidate:
+    """A policy that may be returned: its parameters with the policy's observation
+    statistics for them (None: no normalisation)."""
+
+    label: str
+    theta: np.ndarray
+    normalizer: object
+
+
+def snapshot(label: str, theta, policy) -> Candidate:
+    """A candidate that keeps `theta` with a copy of the policy's statistics as they are now."""
+    normalizer = getattr(policy, "normalizer", None)
+    return Candidate(label, np.array(theta, dtype=np.float64), copy.deepcopy(normalizer))
+
+
+@dataclass
+class SearchResult:
+    """What `search` returns.
+
+    `winner`: the index of the start that learned on; `start`: that start (its policy
+    holds the final statistics); `candidates`, `chosen`: the final choice (index into
+    `candidates`; candidate 0 is the final mean); `steps`: the budget spent;
+    `selection`: per start, the mean objective and cost of its mean at the choice
+    (empty with one start); `choice`: per candidate, the mean objective, cost and
+    cost bound on the final choice's episodes (empty with one candidate)."""
+
+    winner: int
+    start: Start
+    candidates: List[Candidate]
+    chosen: int
+    steps: int
+    selection: List[dict] = field(default_factory=list)
+    choice: List[dict] = field(default_factory=list)
+
+    @property
+    def returned(self) -> Candidate:
+        return self.candidates[self.chosen]
+
+
+def iterate(start: Start):
+    """One ask/evaluate/tell of a start; returns (report of `tell`, `Evaluations`)."""
+    opt = start.opt
+    thetas = opt.ask()
+    ev = start.evaluator.evaluate(thetas, seed=opt.seed, iteration=opt.iteration)
+    report = opt.tell(ev.reported, ev.constraints, reported=ev.reported, trajectories=ev.episodes)
+    return report, ev
+
+
+def choose(candidates: List[Candidate], policy, evaluator, *, seed: int, episodes: int, bound: float):
+    """(index of the candidate to return, per-candidate summary): each candidate plays the
+    same `episodes` episodes (stream `FINAL_STREAM` of `seed`) under its own statistics;
+    the rule is the module doc's. The policy's own statistics are put back afterwards."""
+    if episodes < 2:
+        raise ValueError(f"the final choice needs at least 2 episodes a candidate (a standard error), got {episodes}")
+    episode_seed = certification_seed(seed, FINAL_STREAM)
+    own = policy.normalizer if hasattr(policy, "normalizer") else None
+    js, zs = [], []
+    try:
+        for c in candidates:
+            if own is not None or c.normalizer is not None:
+                policy.normalizer = c.normalizer
+            j, z = evaluator.returns(c.theta[None, :], seed=episode_seed, episodes=episodes)
+            js.append(j[0])
+            zs.append(z[0, :, 0])
+    finally:
+        if hasattr(policy, "normalizer"):
+            policy.normalizer = own
+    j, z = np.array(js), np.array(zs)
+    upper = z.mean(axis=1) + MARGIN_SE * z.std(axis=1, ddof=1) / np.sqrt(episodes)
+    ok = upper <= bound
+    best = int(np.argmax(np.where(ok, j.mean(axis=1), -np.inf))) if ok.any() else int(np.argmin(upper))
+    summary = [dict(objective=float(j[i].mean()), cost=float(z[i].mean()), cost_bound=float(upper[i]))
+               for i in range(len(candidates))]
+    return best, summary
+
+
+def search(
+    starts: List[Start],
+    *,
+    budget: float,
+    episode_steps: int,
+    population_steps: int,
+    bound: float,
+    select_at: float = 2e6,
+    select_episodes: int = 5,
+    checkpoints: int = 8,
+    checkpoint_every: float = 5e5,
+    final_episodes: int = 20,
+    on_iteration: Optional[Callable] = None,
+    log: Callable = lambda msg: None,
+) -> SearchResult:
+    """Spend `budget` simulated steps on `starts` as the module doc says and return the
+    chosen policy. `episode_steps` bounds an episode's length, `population_steps` a
+    population's (n x M x `episode_steps`). `on_iteration(k, steps, report,
+    evaluations)` is called after every iteration of start k, `log(text)` at the
+    choices. The evaluators of the starts that lose are closed; the winner's is not."""
+    if not starts:
+        raise ValueError("search needs at least one start")
+    if checkpoints < 1 or checkpoint_every <= 0:
+        raise ValueError(f"checkpoints ({checkpoints}) must be at least 1 and checkpoint_every ({checkpoint_every}) > 0")
+    if select_episodes < 1:
+        raise ValueError(f"select_episodes ({select_episodes}) must be at least 1")
+    if checkpoints > 1 and final_episodes < 2:
+        raise ValueError(f"the final choice needs final_episodes of at least 2 (a standard error), got {final_episodes}")
+    selection_cost = len(starts) * (select_at + select_episodes * episode_steps) if len(starts) > 1 else 0
+    reserve = checkpoints * final_episodes * episode_steps if checkpoints > 1 else 0
+    if selection_cost + reserve >= budget:
+        raise ValueError(f"{len(starts)} starts of {select_at:g} steps and {select_episodes} episodes, and the final "
+                         f"choice's {reserve} steps, leave nothing of the budget ({budget:g})")
+    steps, saved = 0, []
+
+    def learn(k, until, marks=()):
+        """Learn start k until the budget `until`; snapshot its mean at the first iteration past each of `marks`."""
+        nonlocal steps
+        start, marks = starts[k], list(marks)
+        while steps + population_steps <= until:
+            report, ev = iterate(start)
+            steps += ev.steps
+            if on_iteration is not None:
+                on_iteration(k, steps, report, ev)
+            while marks and steps >= marks[0]:
+                marks.pop(0)
+                saved.append(snapshot(f"mean at {steps:.4g} steps", start.opt.mean, start.policy))
+
+    winner, selection = 0, []
+    if len(starts) > 1:
+        for k in range(len(starts)):
+            learn(k, steps + select_at)
+        for k, start in enumerate(starts):
+            episode_seed = certification_seed(start.opt.seed, SELECTION_STREAM)
+            j, z = start.evaluator.returns(start.opt.mean[None, :], seed=episode_seed, episodes=select_episodes)
+            steps += select_episodes * episode_steps  # an upper bound: episodes may end sooner
+            selection.append(dict(objective=float(j.mean()), cost=float(z.mean())))
+            log(f"start {k}: mean policy on {select_episodes} episodes: objective {j.mean():.1f}, cost {z.mean():.2f}")
+        score = [(s["cost"] <= bound, s["objective"] if s["cost"] <= bound else -s["cost"]) for s in selection]
+        winner = max(range(len(starts)), key=lambda k: score[k])
+        for k, start in enumerate(starts):
+            if k != winner:
+                start.evaluator.close()
+        log(f"start {winner} learns on")
+    start = starts[winner]
+    end = budget - reserve
+    learn(winner, end, marks=[end - i * checkpoint_every for i in range(checkpoints - 1, 0, -1)])
+    candidates = [snapshot("mean", start.opt.mean, start.policy)] + saved
+    chosen, choice = 0, []
+    if reserve:
+        chosen, choice = choose(candidates, start.policy, start.evaluator, seed=start.opt.seed,
+                                episodes=final_episodes, bound=bound)
+        for c, s, i in zip(candidates, choice, range(len(candidates))):
+            log(f"  {c.label}: objective {s['objective']:.1f}, cost {s['cost']:.2f} "
+                f"(+{MARGIN_SE:g} se {s['cost_bound']:.2f})" + (" <- returned" if i == chosen else ""))
+        steps += reserve
+    return SearchResult(winner, start, candidates, chosen, steps, selection, choice)
+
