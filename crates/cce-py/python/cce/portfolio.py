@@ -53,8 +53,9 @@ def start_seed(seed: int, k: int) -> int:
 
 @dataclass
 class Start:
-    """One independent CCE run: its optimizer, its policy (with observation statistics of
-    its own, if it normalises) and its evaluator (`cce.Evaluator` or `RayEvaluator`)."""
+    """One independent CCE run: its optimizer (one constraint), its policy (a
+    `cce.MlpPolicy`, with observation statistics of its own if it normalises) and its
+    evaluator (`cce.Evaluator` or `RayEvaluator`)."""
 
     opt: object
     policy: object
@@ -73,8 +74,7 @@ class Candidate:
 
 def snapshot(label: str, theta, policy) -> Candidate:
     """A candidate that keeps `theta` with a copy of the policy's statistics as they are now."""
-    normalizer = getattr(policy, "normalizer", None)
-    return Candidate(label, np.array(theta, dtype=np.float64), copy.deepcopy(normalizer))
+    return Candidate(label, np.array(theta, dtype=np.float64), copy.deepcopy(policy.normalizer))
 
 
 @dataclass
@@ -113,22 +113,20 @@ def iterate(start: Start):
 def choose(candidates: List[Candidate], policy, evaluator, *, seed: int, episodes: int, bound: float):
     """(index of the candidate to return, per-candidate summary): each candidate plays the
     same `episodes` episodes (stream `FINAL_STREAM` of `seed`) under its own statistics;
-    the rule is the module doc's. The policy's own statistics are put back afterwards."""
+    the rule is the module doc's (the first constraint against `bound`). The policy's own
+    statistics are put back afterwards."""
     if episodes < 2:
         raise ValueError(f"the final choice needs at least 2 episodes a candidate (a standard error), got {episodes}")
     episode_seed = certification_seed(seed, FINAL_STREAM)
-    own = policy.normalizer if hasattr(policy, "normalizer") else None
-    js, zs = [], []
+    own, js, zs = policy.normalizer, [], []
     try:
         for c in candidates:
-            if own is not None or c.normalizer is not None:
-                policy.normalizer = c.normalizer
+            policy.normalizer = c.normalizer
             j, z = evaluator.returns(c.theta[None, :], seed=episode_seed, episodes=episodes)
             js.append(j[0])
             zs.append(z[0, :, 0])
     finally:
-        if hasattr(policy, "normalizer"):
-            policy.normalizer = own
+        policy.normalizer = own
     j, z = np.array(js), np.array(zs)
     upper = z.mean(axis=1) + MARGIN_SE * z.std(axis=1, ddof=1) / np.sqrt(episodes)
     ok = upper <= bound
@@ -210,7 +208,7 @@ def search(
     if reserve:
         chosen, choice = choose(candidates, start.policy, start.evaluator, seed=start.opt.seed,
                                 episodes=final_episodes, bound=bound)
-        for c, s, i in zip(candidates, choice, range(len(candidates))):
+        for i, (c, s) in enumerate(zip(candidates, choice)):
             log(f"  {c.label}: objective {s['objective']:.1f}, cost {s['cost']:.2f} "
                 f"(+{MARGIN_SE:g} se {s['cost_bound']:.2f})" + (" <- returned" if i == chosen else ""))
         steps += reserve
