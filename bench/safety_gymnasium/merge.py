@@ -84,8 +84,10 @@ def main(argv=None):
     results, curves = merge(args.folders)
     for r in results:
         run = json.loads(r["settings"])
-        population = run["n"] * run["episodes"] * HORIZON
-        if not args.steps - population < r["steps"] <= args.steps:
+        # A run stops before the population that would not fit, and the final choice's
+        # episodes set aside for candidates that did not exist (marks passed at once) stay unspent.
+        unspent = run["n"] * run["episodes"] * HORIZON + (run.get("checkpoints", 1) - 1) * run.get("final_episodes", 0) * HORIZON
+        if not args.steps - unspent < r["steps"] <= args.steps:
             sys.exit(f"error: {r['task']} seed {r['seed']} learned for {r['steps']:.0f} steps, "
                      f"not a run of --steps {args.steps:g}")
     view = SimpleNamespace(

@@ -315,12 +315,14 @@ def main(argv=None):
     # eight checkpoints: the robust setting of README.md, measured on seeds 0-4 and 5-9.
     ap.add_argument("--stds", default="0.03,0.1,0.3",
                     help="the initial std of each start of the portfolio (one value: a single run)")
-    ap.add_argument("--select-at", type=float, default=2e6, help="learning steps of each start before the choice")
+    ap.add_argument("--select-at", type=float, default=None,
+                    help="learning steps of each start before the choice (default: a fifth of --steps, 2e6 at 1e7)")
     ap.add_argument("--select-episodes", type=int, default=5, help="episodes of each start's mean policy for the choice")
     ap.add_argument("--checkpoints", type=int, default=8,
                     help="candidates for the returned policy: the mean at the last C checkpoints, --checkpoint-every "
                          "steps apart, the final mean the last (1: the final mean alone)")
-    ap.add_argument("--checkpoint-every", type=float, default=5e5)
+    ap.add_argument("--checkpoint-every", type=float, default=None,
+                    help="steps between checkpoints (default: a twentieth of --steps, 5e5 at 1e7)")
     ap.add_argument("--final-episodes", type=int, default=20,
                     help="episodes of each candidate for the final choice, counted as learning")
     ap.add_argument("--first-seed", type=int, default=0, help="seeds first-seed .. first-seed + seeds - 1")
@@ -336,6 +338,8 @@ def main(argv=None):
         ap.error(f"--stds ({args.stds!r}) must be numbers separated by commas, e.g. 0.03,0.1,0.3")
     if not args.stds or min(args.stds) <= 0:
         ap.error(f"--stds ({args.stds}) needs at least one std, each > 0")
+    args.select_at = args.steps / 5 if args.select_at is None else args.select_at
+    args.checkpoint_every = args.steps / 20 if args.checkpoint_every is None else args.checkpoint_every
     if args.checkpoints < 1 or args.checkpoint_every <= 0:
         ap.error("--checkpoints must be at least 1 and --checkpoint-every above 0")
     if args.quick:

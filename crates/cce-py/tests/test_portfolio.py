@@ -118,6 +118,22 @@ def test_the_start_chosen_is_the_best_within_the_bound_and_the_budget_is_counted
     result.start.evaluator.close()
 
 
+def test_marks_passed_at_once_give_one_candidate_and_only_played_episodes_count():
+    starts = [flat_start(1.0, 0.0, seed=0), flat_start(2.0, 10.0, seed=1), flat_start(1.5, 0.0, seed=2)]
+    result = search(
+        starts, budget=400, episode_steps=LENGTH, population_steps=20, bound=25.0,
+        select_at=60, select_episodes=2, checkpoints=8, checkpoint_every=20, final_episodes=2,
+    )
+    # By hand: the choice ends at 210 as above; 8 x 2 x 5 = 80 set aside, so the winner
+    # learns to 320 at most: to 230, 250, ..., 310. The marks are 320 - 7 x 20 = 180, 200,
+    # ..., 300: 180, 200 and 220 are passed at once at 230, then one at each iteration.
+    # Six candidates play 2 episodes of 5 steps: 310 + 60 = 370.
+    labels = ["mean"] + [f"mean at {s} steps" for s in (230, 250, 270, 290, 310)]
+    assert [c.label for c in result.candidates] == labels
+    assert result.steps == 370
+    result.start.evaluator.close()
+
+
 def test_with_every_start_above_the_bound_the_cheapest_learns_on():
     starts = [flat_start(2.0, 10.0, seed=0), flat_start(1.0, 6.0, seed=1)]
     result = search(starts, budget=300, episode_steps=LENGTH, population_steps=20, bound=25.0,

@@ -10,9 +10,10 @@ whose cost sits on the limit. `search` spends one budget of simulated steps as f
    largest mean objective among those whose mean cost is within the bound learns on
    with the rest of the budget; if none is within, the one with the smallest cost.
 3. **The returned policy.** The candidates are the final mean and the means at the
-   `checkpoints - 1` moments before it, `checkpoint_every` steps apart, each kept with a
-   copy of the observation statistics of its moment (they are part of that policy). Each
-   plays the same `final_episodes` episodes (`FINAL_STREAM`). The one with the largest
+   `checkpoints - 1` marks before it, `checkpoint_every` steps apart (taken at the first
+   iteration past a mark; marks passed at once give one candidate), each kept with a copy
+   of the observation statistics of its moment (they are part of that policy). Each plays
+   the same `final_episodes` episodes (`FINAL_STREAM`). The one with the largest
    mean objective among those whose mean cost plus `MARGIN_SE` standard errors is within
    the bound is returned, else the one with the smallest such bound.
 
@@ -180,8 +181,9 @@ def search(
             steps += ev.steps
             if on_iteration is not None:
                 on_iteration(k, steps, report, ev)
-            while marks and steps >= marks[0]:
-                marks.pop(0)
+            if marks and steps >= marks[0]:  # marks passed at once give one snapshot
+                while marks and steps >= marks[0]:
+                    marks.pop(0)
                 saved.append(snapshot(f"mean at {steps:.4g} steps", start.opt.mean, start.policy))
 
     winner, selection = 0, []
@@ -211,6 +213,6 @@ def search(
         for i, (c, s) in enumerate(zip(candidates, choice)):
             log(f"  {c.label}: objective {s['objective']:.1f}, cost {s['cost']:.2f} "
                 f"(+{MARGIN_SE:g} se {s['cost_bound']:.2f})" + (" <- returned" if i == chosen else ""))
-        steps += reserve
+        steps += len(candidates) * final_episodes * episode_steps  # at most the reserve
     return SearchResult(winner, start, candidates, chosen, steps, selection, choice)
 
