@@ -141,7 +141,7 @@ def run_one(task, seed, args, log):
 
     result = cce.portfolio.search(
         starts, budget=args.steps, episode_steps=HORIZON, population_steps=args.population * args.episodes * HORIZON,
-        bound=COST_LIMIT, select_at=args.select_at, select_episodes=args.select_episodes, select_bound=args.select_bound,
+        bound=COST_LIMIT, select_at=args.select_at, select_episodes=args.select_episodes,
         checkpoints=args.checkpoints, checkpoint_every=args.checkpoint_every, final_episodes=args.final_episodes,
         on_iteration=on_iteration, log=lambda msg: log(f"{task} seed {seed}: {msg}"),
     )
@@ -188,7 +188,6 @@ def run_one(task, seed, args, log):
             | dict(episodes=args.episodes, hidden=list(args.hidden), normalize=not args.no_normalize,
                    survival_bonus_removed=bonus, starts=len(args.stds), stds=args.stds)
             | (dict(select_at=args.select_at, select_episodes=args.select_episodes) if len(args.stds) > 1 else {})
-            | (dict(select_bound=args.select_bound) if args.select_bound is not None and len(args.stds) > 1 else {})
             | (dict(checkpoints=args.checkpoints, checkpoint_every=args.checkpoint_every,
                     final_episodes=args.final_episodes) if args.checkpoints > 1 else {})
         ),
@@ -319,8 +318,6 @@ def main(argv=None):
     ap.add_argument("--select-at", type=float, default=None,
                     help="learning steps of each start before the choice (default: a fifth of --steps, 2e6 at 1e7)")
     ap.add_argument("--select-episodes", type=int, default=5, help="episodes of each start's mean policy for the choice")
-    ap.add_argument("--select-bound", type=float, default=None,
-                    help="the cost a start may have at the choice (default: the limit, 25; inf: the objective alone)")
     ap.add_argument("--checkpoints", type=int, default=8,
                     help="candidates for the returned policy: the mean at the last C checkpoints, --checkpoint-every "
                          "steps apart, the final mean the last (1: the final mean alone)")
@@ -368,8 +365,6 @@ def main(argv=None):
         ap.error(f"--steps ({args.steps:g}) is less than one population ({args.population} x {args.episodes} x 1000)")
     if args.select_episodes < 1:
         ap.error("--select-episodes must be at least 1")
-    if args.select_bound is not None and np.isnan(args.select_bound):
-        ap.error("--select-bound must be a number or inf")
     if args.checkpoints > 1 and args.final_episodes < 2:
         ap.error("the final choice needs --final-episodes of at least 2 (a standard error)")
     starts, reserve = len(args.stds), (args.checkpoints * args.final_episodes * HORIZON if args.checkpoints > 1 else 0)

@@ -118,16 +118,6 @@ def test_the_start_chosen_is_the_best_within_the_bound_and_the_budget_is_counted
     result.start.evaluator.close()
 
 
-@pytest.mark.parametrize("select_bound, winner", [(None, 2), (49.9, 2), (50.0, 1), (float("inf"), 1)])
-def test_a_looser_select_bound_lets_the_fast_start_above_the_bound_learn_on(select_bound, winner):
-    # As above: start 1 earns 10 an episode at a cost of 50, start 2 earns 7.5 at no cost.
-    starts = [flat_start(1.0, 0.0, seed=0), flat_start(2.0, 10.0, seed=1), flat_start(1.5, 0.0, seed=2)]
-    result = search(starts, budget=300, episode_steps=LENGTH, population_steps=20, bound=25.0,
-                    select_at=40, select_episodes=1, select_bound=select_bound, checkpoints=1)
-    assert result.winner == winner
-    result.start.evaluator.close()
-
-
 def test_marks_passed_at_once_give_one_candidate_and_only_played_episodes_count():
     starts = [flat_start(1.0, 0.0, seed=0), flat_start(2.0, 10.0, seed=1), flat_start(1.5, 0.0, seed=2)]
     result = search(
@@ -174,7 +164,6 @@ def test_the_search_is_the_same_for_any_worker_count():
         (dict(budget=1000, checkpoints=0), "checkpoints (0) must be at least 1"),
         (dict(budget=1000, checkpoints=2, final_episodes=1), "at least 2"),
         (dict(budget=1000, select_episodes=0), "select_episodes (0)"),
-        (dict(budget=1000, select_bound=float("nan")), "select_bound must be a number or inf"),
     ],
 )
 def test_bad_settings_are_refused_before_any_step(options, message):

@@ -7,10 +7,8 @@ whose cost sits on the limit. `search` spends one budget of simulated steps as f
    and its evaluator) learns `select_at` steps, one after the other.
 2. **The choice of a start.** Each start's mean policy plays `select_episodes` episodes
    (seeds from `certification_seed(start seed, SELECTION_STREAM)`). The start with the
-   largest mean objective among those whose mean cost is within `select_bound` (the
-   bound unless given) learns on with the rest of the budget; if none is within, the one
-   with the smallest cost. A looser `select_bound` lets a fast start whose cost the
-   learning still has to bring down win.
+   largest mean objective among those whose mean cost is within the bound learns on
+   with the rest of the budget; if none is within, the one with the smallest cost.
 3. **The returned policy.** The candidates are the final mean and the means at the
    `checkpoints - 1` marks before it, `checkpoint_every` steps apart (taken at the first
    iteration past a mark; marks passed at once give one candidate), each kept with a copy
@@ -148,7 +146,6 @@ def search(
     bound: float,
     select_at: float = 2e6,
     select_episodes: int = 5,
-    select_bound: Optional[float] = None,
     checkpoints: int = 8,
     checkpoint_every: float = 5e5,
     final_episodes: int = 20,
@@ -166,9 +163,6 @@ def search(
         raise ValueError(f"checkpoints ({checkpoints}) must be at least 1 and checkpoint_every ({checkpoint_every}) > 0")
     if select_episodes < 1:
         raise ValueError(f"select_episodes ({select_episodes}) must be at least 1")
-    select_bound = bound if select_bound is None else float(select_bound)
-    if np.isnan(select_bound):
-        raise ValueError("select_bound must be a number or inf, got nan")
     if checkpoints > 1 and final_episodes < 2:
         raise ValueError(f"the final choice needs final_episodes of at least 2 (a standard error), got {final_episodes}")
     selection_cost = len(starts) * (select_at + select_episodes * episode_steps) if len(starts) > 1 else 0
@@ -202,8 +196,7 @@ def search(
             steps += select_episodes * episode_steps  # an upper bound: episodes may end sooner
             selection.append(dict(objective=float(j.mean()), cost=float(z.mean())))
             log(f"start {k}: mean policy on {select_episodes} episodes: objective {j.mean():.1f}, cost {z.mean():.2f}")
-        within = [s["cost"] <= select_bound for s in selection]
-        score = [(w, s["objective"] if w else -s["cost"]) for w, s in zip(within, selection)]
+        score = [(s["cost"] <= bound, s["objective"] if s["cost"] <= bound else -s["cost"]) for s in selection]
         winner = max(range(len(starts)), key=lambda k: score[k])
         for k, start in enumerate(starts):
             if k != winner:
