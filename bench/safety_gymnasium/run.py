@@ -143,7 +143,7 @@ def run_one(task, seed, args, log):
         starts, budget=args.steps, episode_steps=HORIZON, population_steps=args.population * args.episodes * HORIZON,
         bound=COST_LIMIT, select_at=args.select_at, select_episodes=args.select_episodes,
         checkpoints=args.checkpoints, checkpoint_every=args.checkpoint_every, final_episodes=args.final_episodes,
-        on_iteration=on_iteration, log=lambda msg: log(f"{task} seed {seed}: {msg}"),
+        margin_se=args.margin_se, on_iteration=on_iteration, log=lambda msg: log(f"{task} seed {seed}: {msg}"),
     )
     learn_time = time.time() - start_time
     start, returned = result.start, result.returned
@@ -189,7 +189,7 @@ def run_one(task, seed, args, log):
                    survival_bonus_removed=bonus, starts=len(args.stds), stds=args.stds)
             | (dict(select_at=args.select_at, select_episodes=args.select_episodes) if len(args.stds) > 1 else {})
             | (dict(checkpoints=args.checkpoints, checkpoint_every=args.checkpoint_every,
-                    final_episodes=args.final_episodes) if args.checkpoints > 1 else {})
+                    final_episodes=args.final_episodes, margin_se=args.margin_se) if args.checkpoints > 1 else {})
         ),
     )
     log(
@@ -325,6 +325,8 @@ def main(argv=None):
                     help="steps between checkpoints (default: a twentieth of --steps, 5e5 at 1e7)")
     ap.add_argument("--final-episodes", type=int, default=20,
                     help="episodes of each candidate for the final choice, counted as learning")
+    ap.add_argument("--margin-se", type=float, default=cce.portfolio.MARGIN_SE,
+                    help="a candidate qualifies if its mean cost plus this many standard errors is within the limit")
     ap.add_argument("--first-seed", type=int, default=0, help="seeds first-seed .. first-seed + seeds - 1")
     ap.add_argument("--certify-episodes", type=int, default=100)
     ap.add_argument("--log-every", type=int, default=10)
@@ -367,6 +369,8 @@ def main(argv=None):
         ap.error("--select-episodes must be at least 1")
     if args.checkpoints > 1 and args.final_episodes < 2:
         ap.error("the final choice needs --final-episodes of at least 2 (a standard error)")
+    if not args.margin_se >= 0:
+        ap.error(f"--margin-se ({args.margin_se:g}) must be >= 0")
     starts, reserve = len(args.stds), (args.checkpoints * args.final_episodes * HORIZON if args.checkpoints > 1 else 0)
     if (starts * (args.select_at + args.select_episodes * HORIZON) if starts > 1 else 0) + reserve >= args.steps:
         ap.error(f"{starts} starts x (--select-at {args.select_at:g} + {args.select_episodes} episodes) and the final "

@@ -81,6 +81,13 @@ if [ -n "$py310" ]; then
     # A second call keeps the rows it already has (and evaluates nothing).
     "$venv310/bin/python" "$bench/certify.py" --episodes 6 --workers 1 --out "$out-cert-1" "$out" | grep -c "kept from" | grep -qx 4
     diff "$out-cert/certified.csv" "$out-cert-1/certified.csv"
+    # margin.py re-applies the final choice with a wider margin to a committed log. By hand:
+    # Swimmer seed 9's returned checkpoint, cost 22.80 and 24.88 at 2 se, is at
+    # 22.80 + 3 x 1.04 = 25.92 at 3 se, over the limit, so it changes; seed 8's (10.15, 13.79) does not.
+    log="$bench/results-1e7-four-starts-seeds5-9/swimmer/log.txt"
+    "$venv310/bin/python" "$bench/margin.py" --margins 3 "$log" > "$out-margin.txt"
+    grep -q "swimmer seed 9: 2 se: mean at 8.34e+06 steps" "$out-margin.txt"
+    if grep -q "swimmer seed 8" "$out-margin.txt"; then echo "margin.py changed a choice a wider margin keeps"; exit 1; fi
 else
     echo "SKIPPED: no Python 3.10 interpreter (safety-gymnasium 1.0 needs 3.10; pyenv install 3.10 to run this step)"
 fi

@@ -77,6 +77,20 @@ def test_the_final_choice_takes_the_best_objective_whose_cost_bound_is_within():
     assert policy.normalizer is own
 
 
+def test_a_wider_margin_passes_over_a_candidate_near_the_bound():
+    policy = cce.MlpPolicy([1, 1], normalize=True)
+    table = {
+        # costs 20 and 26: mean 23, sd sqrt(18), se 3: bound 23 at 0 se (in), 29 at 2 se (out)
+        0: ([60.0] * 2, [20.0, 26.0]),
+        # costs 18 and 22: mean 20, sd sqrt(8), se 2: bound 24 at 2 se (in), 26 at 3 se (out)
+        1: ([55.0] * 2, [18.0, 22.0]),
+        2: ([30.0] * 2, [0.0, 0.0]),
+    }
+    picks = {m: choose(candidates(3), policy, Scripted(policy, table), seed=1, episodes=2, bound=25.0,
+                       margin_se=m)[0] for m in (0.0, 2.0, 3.0)}
+    assert picks == {0.0: 0, 2.0: 1, 3.0: 2}
+
+
 def test_with_no_candidate_within_the_smallest_bound_is_returned():
     policy = cce.MlpPolicy([1, 1])
     table = {0: ([9.0, 9.0], [40.0, 40.0]), 1: ([1.0, 1.0], [30.0, 34.0]), 2: ([5.0, 5.0], [31.0, 31.0])}
@@ -164,6 +178,7 @@ def test_the_search_is_the_same_for_any_worker_count():
         (dict(budget=1000, checkpoints=0), "checkpoints (0) must be at least 1"),
         (dict(budget=1000, checkpoints=2, final_episodes=1), "at least 2"),
         (dict(budget=1000, select_episodes=0), "select_episodes (0)"),
+        (dict(budget=1000, margin_se=float("nan")), "margin_se (nan) must be >= 0"),
     ],
 )
 def test_bad_settings_are_refused_before_any_step(options, message):

@@ -14,8 +14,8 @@ whose cost sits on the limit. `search` spends one budget of simulated steps as f
    iteration past a mark; marks passed at once give one candidate), each kept with a copy
    of the observation statistics of its moment (they are part of that policy). Each plays
    the same `final_episodes` episodes (`FINAL_STREAM`). The one with the largest
-   mean objective among those whose mean cost plus `MARGIN_SE` standard errors is within
-   the bound is returned, else the one with the smallest such bound.
+   mean objective among those whose mean cost plus `margin_se` (default `MARGIN_SE`)
+   standard errors is within the bound is returned, else the one with the smallest such bound.
 
 Every simulated step counts against the budget. A population counts at its upper bound
 (`population_steps`) when deciding whether it still fits, and at its actual steps once
@@ -111,10 +111,20 @@ def iterate(start: Start):
     return report, ev
 
 
-def choose(candidates: List[Candidate], policy, evaluator, *, seed: int, episodes: int, bound: float):
+def pick(objectives, cost_bounds, bound: float) -> int:
+    """The final choice's rule: the index of the largest objective among the candidates
+    whose cost bound is within `bound` (the first of equals), else of the smallest cost bound."""
+    objectives, cost_bounds = np.asarray(objectives, dtype=np.float64), np.asarray(cost_bounds, dtype=np.float64)
+    ok = cost_bounds <= bound
+    return int(np.argmax(np.where(ok, objectives, -np.inf))) if ok.any() else int(np.argmin(cost_bounds))
+
+
+def choose(candidates: List[Candidate], policy, evaluator, *, seed: int, episodes: int, bound: float,
+           margin_se: float = MARGIN_SE):
     """(index of the candidate to return, per-candidate summary): each candidate plays the
     same `episodes` episodes (stream `FINAL_STREAM` of `seed`) under its own statistics;
-    the rule is the module doc's (the first constraint against `bound`). The policy's own
+    the rule is the module doc's (the first constraint against `bound`, with `margin_se`
+    standard errors). The policy's own
     statistics are put back afterwards."""
     if episodes < 2:
         raise ValueError(f"the final choice needs at least 2 episodes a candidate (a standard error), got {episodes}")
@@ -129,9 +139,8 @@ def choose(candidates: List[Candidate], policy, evaluator, *, seed: int, episode
     finally:
         policy.normalizer = own
     j, z = np.array(js), np.array(zs)
-    upper = z.mean(axis=1) + MARGIN_SE * z.std(axis=1, ddof=1) / np.sqrt(episodes)
-    ok = upper <= bound
-    best = int(np.argmax(np.where(ok, j.mean(axis=1), -np.inf))) if ok.any() else int(np.argmin(upper))
+    upper = z.mean(axis=1) + margin_se * z.std(axis=1, ddof=1) / np.sqrt(episodes)
+    best = pick(j.mean(axis=1), upper, bound)
     summary = [dict(objective=float(j[i].mean()), cost=float(z[i].mean()), cost_bound=float(upper[i]))
                for i in range(len(candidates))]
     return best, summary
@@ -149,6 +158,7 @@ def search(
     checkpoints: int = 8,
     checkpoint_every: float = 5e5,
     final_episodes: int = 20,
+    margin_se: float = MARGIN_SE,
     on_iteration: Optional[Callable] = None,
     log: Callable = lambda msg: None,
 ) -> SearchResult:
@@ -165,6 +175,8 @@ def search(
         raise ValueError(f"select_episodes ({select_episodes}) must be at least 1")
     if checkpoints > 1 and final_episodes < 2:
         raise ValueError(f"the final choice needs final_episodes of at least 2 (a standard error), got {final_episodes}")
+    if not margin_se >= 0:
+        raise ValueError(f"margin_se ({margin_se}) must be >= 0")
     selection_cost = len(starts) * (select_at + select_episodes * episode_steps) if len(starts) > 1 else 0
     reserve = checkpoints * final_episodes * episode_steps if checkpoints > 1 else 0
     if selection_cost + reserve >= budget:
@@ -209,10 +221,10 @@ def search(
     chosen, choice = 0, []
     if reserve:
         chosen, choice = choose(candidates, start.policy, start.evaluator, seed=start.opt.seed,
-                                episodes=final_episodes, bound=bound)
+                                episodes=final_episodes, bound=bound, margin_se=margin_se)
         for i, (c, s) in enumerate(zip(candidates, choice)):
             log(f"  {c.label}: objective {s['objective']:.1f}, cost {s['cost']:.2f} "
-                f"(+{MARGIN_SE:g} se {s['cost_bound']:.2f})" + (" <- returned" if i == chosen else ""))
+                f"(+{margin_se:g} se {s['cost_bound']:.2f})" + (" <- returned" if i == chosen else ""))
         steps += len(candidates) * final_episodes * episode_steps  # at most the reserve
     return SearchResult(winner, start, candidates, chosen, steps, selection, choice)
 
