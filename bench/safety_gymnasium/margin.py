@@ -46,7 +46,7 @@ def read(path):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("logs", nargs="+", help="run.py logs (the log.txt of a results folder)")
+    ap.add_argument("logs", nargs="+", help="run.py logs (what run.py printed, e.g. a results folder's log.txt)")
     ap.add_argument("--margins", default="3,4", help="standard errors to try, comma-separated (default 3,4)")
     args = ap.parse_args()
     try:
