@@ -18,8 +18,7 @@ import re
 import sys
 
 from cce.portfolio import pick
-
-LIMIT = 25.0
+from run import COST_LIMIT as LIMIT
 RUN = re.compile(r"^(\w+) seed (\d+)")
 CANDIDATE = re.compile(
     r"^(?:\w+ seed \d+:)?\s+(mean(?: at \S+ steps)?): objective (\S+), cost (\S+) \(\+(\S+) se (\S+)\)( <- returned)?$")
