@@ -311,12 +311,13 @@ def main(argv=None):
     ap.add_argument("--bonus-removed", type=float, default=0.0,
                     help="the part of Hopper's survival bonus taken out of the objective, 0-1 (1: --no-survival-bonus)")
     # One start per std (0.03, ARS's noise on HalfCheetah, did best of one start on 2 of 3
-    # tasks; Hopper needs the wider ones to move), and the returned policy chosen among
-    # eight checkpoints: the robust setting of README.md, measured on seeds 0-4 and 5-9.
-    ap.add_argument("--stds", default="0.03,0.1,0.3",
+    # tasks, and two of them give Swimmer's fast stroke two draws; Hopper needs the wider
+    # ones to move), and the returned policy chosen among eight checkpoints with a 3-se
+    # margin: the robust setting of README.md, screened on seeds 5-9, confirmed on 10-14.
+    ap.add_argument("--stds", default="0.03,0.03,0.1,0.3",
                     help="the initial std of each start of the portfolio (one value: a single run)")
     ap.add_argument("--select-at", type=float, default=None,
-                    help="learning steps of each start before the choice (default: a fifth of --steps, 2e6 at 1e7)")
+                    help="learning steps of each start before the choice (default: 0.15 of --steps, 1.5e6 at 1e7)")
     ap.add_argument("--select-episodes", type=int, default=5, help="episodes of each start's mean policy for the choice")
     ap.add_argument("--checkpoints", type=int, default=8,
                     help="candidates for the returned policy: the mean at the last C checkpoints, --checkpoint-every "
@@ -340,7 +341,7 @@ def main(argv=None):
         ap.error(f"--stds ({args.stds!r}) must be numbers separated by commas, e.g. 0.03,0.1,0.3")
     if not args.stds or min(args.stds) <= 0:
         ap.error(f"--stds ({args.stds}) needs at least one std, each > 0")
-    args.select_at = args.steps / 5 if args.select_at is None else args.select_at
+    args.select_at = 0.15 * args.steps if args.select_at is None else args.select_at
     args.checkpoint_every = args.steps / 20 if args.checkpoint_every is None else args.checkpoint_every
     if args.checkpoints < 1 or args.checkpoint_every <= 0:
         ap.error("--checkpoints must be at least 1 and --checkpoint-every above 0")

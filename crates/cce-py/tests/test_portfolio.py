@@ -62,7 +62,7 @@ def test_the_final_choice_takes_the_best_objective_whose_cost_bound_is_within():
     policy = cce.MlpPolicy([1, 1], normalize=True)
     own = policy.normalizer
     table = {
-        # mean cost 25 is within, but sd = sqrt(200/3), se = sd/2, bound 25 + 2 x 4.08 = 33.2 is not
+        # mean cost 25 is within, but sd = sqrt(200/3), se = sd/2, bound 25 + 3 x 4.08 = 37.2 (the default 3 se) is not
         0: ([100.0] * 4, [15.0, 25.0, 25.0, 35.0]),
         1: ([50.0] * 4, [24.0] * 4),  # bound 24: qualifies, the best of those that do
         2: ([40.0] * 4, [0.0] * 4),
@@ -70,7 +70,7 @@ def test_the_final_choice_takes_the_best_objective_whose_cost_bound_is_within():
     evaluator = Scripted(policy, table)
     best, summary = choose(candidates(3), policy, evaluator, seed=1, episodes=4, bound=25.0)
     assert best == 1
-    assert summary[0]["cost_bound"] == pytest.approx(25.0 + 2.0 * np.sqrt(200.0 / 3.0) / 2.0)
+    assert summary[0]["cost_bound"] == pytest.approx(25.0 + 3.0 * np.sqrt(200.0 / 3.0) / 2.0)
     assert summary[1] == dict(objective=50.0, cost=24.0, cost_bound=24.0)
     # each candidate played under its own statistics; the policy's own are back afterwards
     assert evaluator.seen == ["stats 0", "stats 1", "stats 2"]
@@ -94,10 +94,10 @@ def test_a_wider_margin_passes_over_a_candidate_near_the_bound():
 def test_with_no_candidate_within_the_smallest_bound_is_returned():
     policy = cce.MlpPolicy([1, 1])
     table = {0: ([9.0, 9.0], [40.0, 40.0]), 1: ([1.0, 1.0], [30.0, 34.0]), 2: ([5.0, 5.0], [31.0, 31.0])}
-    # bounds: 40; 32 + 2 x 2/sqrt(2) = 34.83; 31
+    # bounds at the default 3 se: 40; 32 + 3 x sqrt(8)/sqrt(2) = 38; 31
     best, summary = choose(candidates(3), policy, Scripted(policy, table), seed=1, episodes=2, bound=25.0)
     assert best == 2
-    assert summary[1]["cost_bound"] == pytest.approx(32.0 + 2.0 * np.std([30.0, 34.0], ddof=1) / np.sqrt(2.0))
+    assert summary[1]["cost_bound"] == pytest.approx(38.0)
 
 
 def test_the_start_chosen_is_the_best_within_the_bound_and_the_budget_is_counted_step_by_step():

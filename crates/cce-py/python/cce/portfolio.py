@@ -43,8 +43,9 @@ START_SEED_STRIDE = 10_000
 SELECTION_STREAM = 0x5E1EC7
 FINAL_STREAM = 0xF1AC40
 # A candidate qualifies only if its mean cost plus this many standard errors is within
-# the bound: the check that follows is on other episodes.
-MARGIN_SE = 2.0
+# the bound: the check that follows is on other episodes, and the best of several
+# candidates judged on the same episodes tends to be a lucky one.
+MARGIN_SE = 3.0
 
 
 def start_seed(seed: int, k: int) -> int:
