@@ -3,7 +3,7 @@
     python bench/safety_gymnasium/margin.py [--margins 3,4] LOG1 LOG2 ...
 
 The final choice (`cce.portfolio`) logs each candidate's mean objective and cost on its
-20 episodes, and its cost plus `--margin-se` (2 by default) standard errors. This applies the
+20 episodes, and its cost plus `--margin-se` standard errors (the margin is read from the log). This applies the
 same rule (`cce.portfolio.pick`) with other margins and prints every run whose returned candidate
 would change, with what would be returned instead. No episode is played, so the new
 choice's reward and cost on fresh episodes are known only when it is the final mean
@@ -19,6 +19,7 @@ import sys
 
 from cce.portfolio import pick
 from run import COST_LIMIT as LIMIT
+
 RUN = re.compile(r"^(\w+) seed (\d+)")
 CANDIDATE = re.compile(
     r"^(?:\w+ seed \d+:)?\s+(mean(?: at \S+ steps)?): objective (\S+), cost (\S+) \(\+(\S+) se (\S+)\)( <- returned)?$")
