@@ -88,6 +88,11 @@ if [ -n "$py310" ]; then
     "$venv310/bin/python" "$bench/margin.py" --margins 3 "$log" > "$out-margin.txt"
     grep -q "swimmer seed 9: 2 se: mean at 8.34e+06 steps" "$out-margin.txt"
     if grep -q "swimmer seed 8" "$out-margin.txt"; then echo "margin.py changed a choice a wider margin keeps"; exit 1; fi
+    # escape.py on a committed folder. Counted by hand in its curves.csv: of the ten wide
+    # starts (3 and 4) of Hopper seeds 10-14, five passed a population reward of 1250 within
+    # their first 1.5e6 steps (seed 10 both, seed 12 start 4, seed 14 both), two within 1e6.
+    "$venv310/bin/python" "$bench/escape.py" "$bench/results-1e7-five-starts-seeds10-14" > "$out-escape.txt"
+    grep -q "^| 0.3 | 0/10 | 1/10 | 2/10 | 5/10 |" "$out-escape.txt" || { echo "escape.py miscounts"; exit 1; }
 else
     echo "SKIPPED: no Python 3.10 interpreter (safety-gymnasium 1.0 needs 3.10; pyenv install 3.10 to run this step)"
 fi
