@@ -7,9 +7,8 @@ the standing gait being 1000-1150).
 It reads every `curves.csv` under the folders (default: this directory's `results-1e7*`).
 A start counts at a mark if it ran to it, or stopped within one iteration of it (the
 portfolio stops a start when its next population would overrun its budget), or had passed
-by then. Starts met
-twice (the same seed, start and first iteration, as in portfolios that share their first
-starts) count once, with their longest curve.
+by then. Starts met twice (the same seed, start and first iteration, as in portfolios that
+share their first starts) count once, with their longest curve.
 """
 
 import argparse
