@@ -50,7 +50,7 @@ def starts(paths, task):
 
 def width(std):
     """The initial std a start was given, from its first iteration's largest std."""
-    return min([0.03, 0.1, 0.3, 0.5], key=lambda s: abs(s - std))
+    return min([0.03, 0.1, 0.3, 0.5, 0.6, 1.0, 2.0], key=lambda s: abs(s - std))
 
 
 def main():
