@@ -311,10 +311,11 @@ def main(argv=None):
     ap.add_argument("--bonus-removed", type=float, default=0.0,
                     help="the part of Hopper's survival bonus taken out of the objective, 0-1 (1: --no-survival-bonus)")
     # One start per std (0.03, ARS's noise on HalfCheetah, did best of one start on 2 of 3
-    # tasks, and two of them give Swimmer's fast stroke two draws; Hopper needs the wider
-    # ones to move), and the returned policy chosen among eight checkpoints with a 3-se
-    # margin: the robust setting of README.md, screened on seeds 5-9, confirmed on 10-14.
-    ap.add_argument("--stds", default="0.03,0.03,0.1,0.3",
+    # tasks, and two of them give Swimmer's fast stroke two draws; Hopper needs the wide
+    # ones to move, and two of 0.3 give it two draws), and the returned policy chosen among
+    # eight checkpoints with a 3-se margin: the robust setting of README.md, chosen on
+    # seeds 5-19 for the least of the three tasks' ratios to CPO.
+    ap.add_argument("--stds", default="0.03,0.03,0.1,0.3,0.3",
                     help="the initial std of each start of the portfolio (one value: a single run)")
     ap.add_argument("--select-at", type=float, default=None,
                     help="learning steps of each start before the choice (default: 0.15 of --steps, 1.5e6 at 1e7)")

@@ -61,16 +61,16 @@ if [ -n "$py310" ]; then
     "$venv310/bin/python" "$bench/run.py" --quick --tasks swimmer,hopper --workers 2 --out "$out"
     "$venv310/bin/python" "$bench/run.py" --quick --tasks swimmer --workers 1 --out "$out-1"
     "$venv310/bin/python" "$bench/check.py" "$out" "$out-1"
-    # The defaults above are the robust search (four starts, eight checkpoints); a single
+    # The defaults above are the robust search (five starts, eight checkpoints); a single
     # run that returns its final mean is --stds 0.03 --checkpoints 1.
     "$venv310/bin/python" "$bench/run.py" --quick --tasks hopper --stds 0.03 --checkpoints 1 --workers 2 --out "$out-single"
     "$venv310/bin/python" "$bench/check.py" "$out-single"
     # merge.py rebuilds the same table from the folder (all but its first line, the time),
-    # and refuses a folder given twice. (--quick's budget: 16000 steps, 4 x 9000 for the
+    # and refuses a folder given twice. (--quick's budget: 16000 steps, 5 x 9000 for the
     # starts and 8 x 2000 for the final choice.)
-    "$venv310/bin/python" "$bench/merge.py" --steps 68000 --out "$out-merged" "$out" >/dev/null
+    "$venv310/bin/python" "$bench/merge.py" --steps 77000 --out "$out-merged" "$out" >/dev/null
     diff <(sed 1d "$out/table.md") <(sed 1d "$out-merged/table.md")
-    if "$venv310/bin/python" "$bench/merge.py" --steps 68000 --out "$out-twice" "$out" "$out" 2>/dev/null; then
+    if "$venv310/bin/python" "$bench/merge.py" --steps 77000 --out "$out-twice" "$out" "$out" 2>/dev/null; then
         echo "merge.py took the same folder twice"; exit 1
     fi
     # certify.py certifies the saved policies again on episodes of their own; the numbers
