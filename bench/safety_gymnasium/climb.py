@@ -1,0 +1,78 @@
+"""Is the start that learns on still climbing when the budget ends? Per seed, the winner's
+population mean reward (over its iterations in a window of learning steps) just after
+the choice, 1e6 steps before the end, and at the end.
+
+    python climb.py [--task hopper] FOLDER [FOLDER ...]
+
+Reads each folder's `results.csv` (which start learned on) and `curves.csv` (the run's
+steps, so windows are in the whole run's steps). A window is 2.5e5 steps wide.
+Then a bound on what a restart rule (a fresh start when the winner stalls) could add:
+the mean returned reward if every seed that returned less than `--standing` (a policy
+that stands) returned instead the mean of the others.
+"""
+
+import argparse
+import csv
+import json
+import os
+from collections import defaultdict
+
+import numpy as np
+
+WINDOW = 2.5e5
+
+
+def mean_in(curve, lo, hi):
+    r = [reward for steps, reward in curve if lo <= steps < hi]
+    return float(np.mean(r)) if r else float("nan")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--task", default="hopper")
+    ap.add_argument("--standing", type=float, default=1300.0, help="a returned reward below this stands (Hopper)")
+    ap.add_argument("folders", nargs="+")
+    args = ap.parse_args()
+    print(f"{args.task}: the winner's population mean reward over {WINDOW:g} steps")
+    print("| folder | seed | start | after the choice | 1e6 before the end | at the end | gain in the last 1e6 | returned |")
+    print("|---|---|---|---|---|---|---|---|")
+    gains, returned = [], []
+    for folder in args.folders:
+        with open(os.path.join(folder, "results.csv")) as f:
+            results = {int(r["seed"]): r for r in csv.DictReader(f) if r["task"] == args.task}
+        curves = defaultdict(list)
+        with open(os.path.join(folder, "curves.csv")) as f:
+            for r in csv.DictReader(f):
+                if r["task"] == args.task:
+                    curves[(int(r["seed"]), int(r.get("start", 0)))].append((int(r["steps"]), float(r["population_reward"])))
+        for seed, row in sorted(results.items()):
+            winner = int(row["start"])
+            curve = curves[(seed, winner)]
+            # The choice: the winner's first iteration past --select-at of its own steps
+            # (its steps are contiguous but for one jump over the later starts' learning).
+            select_at = json.loads(row["settings"]).get("select_at", 0.0)
+            own, choice = 0, curve[0][0]
+            for (a, _), (b, _) in zip(curve, curve[1:]):
+                own += b - a if b - a < 1e5 else 0
+                if own >= select_at:
+                    choice = b
+                    break
+            end = curve[-1][0]
+            cells = [mean_in(curve, choice, choice + WINDOW), mean_in(curve, end - 1e6 - WINDOW, end - 1e6),
+                     mean_in(curve, end - WINDOW, end + 1)]
+            gains.append(cells[2] - cells[1])
+            returned.append(float(row["returned_reward"]))
+            print(f"| {os.path.basename(os.path.normpath(os.path.dirname(os.path.join(folder, '')))) or folder} | {seed} "
+                  f"| {winner} | " + " | ".join(f"{c:.0f}" for c in cells)
+                  + f" | {gains[-1]:+.0f} | {float(row['returned_reward']):.0f} |")
+    g = np.array(gains)
+    print(f"\ngain in the last 1e6 steps: mean {g.mean():+.0f}, median {np.median(g):+.0f}, "
+          f"{int(np.sum(g > 0))}/{len(g)} positive")
+    r = np.array(returned)
+    moving = r[r >= args.standing]
+    print(f"returned: mean {r.mean():.1f} over {len(r)} seeds; {len(r) - len(moving)} below {args.standing:g}; "
+          f"with those at the others' mean ({moving.mean():.1f}): {np.where(r < args.standing, moving.mean(), r).mean():.1f}")
+
+
+if __name__ == "__main__":
+    main()
