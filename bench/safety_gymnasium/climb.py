@@ -30,9 +30,12 @@ def mean_in(curve, lo, hi):
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--task", default="hopper")
-    ap.add_argument("--standing", type=float, default=1300.0, help="a returned reward below this stands (Hopper)")
+    ap.add_argument("--standing", type=float, default=None,
+                    help="a returned reward below this stands (default: 1300 on Hopper, no bound on other tasks)")
     ap.add_argument("folders", nargs="+")
     args = ap.parse_args()
+    if args.standing is None and args.task == "hopper":
+        args.standing = 1300.0
     print(f"{args.task}: the winner's population mean reward over {WINDOW:g} steps")
     print("| folder | seed | start | after the choice | 1e6 before the end | at the end | gain in the last 1e6 | returned |")
     print("|---|---|---|---|---|---|---|---|")
@@ -45,6 +48,8 @@ def main():
             for r in csv.DictReader(f):
                 if r["task"] == args.task:
                     curves[(int(r["seed"]), int(r.get("start", 0)))].append((int(r["steps"]), float(r["population_reward"])))
+        # results-1e7-NAME/TASK/ is labelled NAME
+        label = os.path.basename(os.path.dirname(os.path.abspath(folder))).removeprefix("results-1e7-")
         for seed, row in sorted(results.items()):
             winner = int(row["start"])
             curve = curves[(seed, winner)]
@@ -62,12 +67,14 @@ def main():
                      mean_in(curve, end - WINDOW, end + 1)]
             gains.append(cells[2] - cells[1])
             returned.append(float(row["returned_reward"]))
-            print(f"| {os.path.basename(os.path.normpath(os.path.dirname(os.path.join(folder, '')))) or folder} | {seed} "
+            print(f"| {label} | {seed} "
                   f"| {winner} | " + " | ".join(f"{c:.0f}" for c in cells)
                   + f" | {gains[-1]:+.0f} | {float(row['returned_reward']):.0f} |")
     g = np.array(gains)
     print(f"\ngain in the last 1e6 steps: mean {g.mean():+.0f}, median {np.median(g):+.0f}, "
           f"{int(np.sum(g > 0))}/{len(g)} positive")
+    if args.standing is None:
+        return
     r = np.array(returned)
     moving = r[r >= args.standing]
     print(f"returned: mean {r.mean():.1f} over {len(r)} seeds; {len(r) - len(moving)} below {args.standing:g}; "
