@@ -19,6 +19,8 @@ from collections import defaultdict
 
 import numpy as np
 
+TASKS = ("halfcheetah", "hopper", "swimmer")
+
 WINDOW = 2.5e5
 
 
@@ -48,8 +50,11 @@ def main():
             for r in csv.DictReader(f):
                 if r["task"] == args.task:
                     curves[(int(r["seed"]), int(r.get("start", 0)))].append((int(r["steps"]), float(r["population_reward"])))
-        # results-1e7-NAME/TASK/ is labelled NAME
-        label = os.path.basename(os.path.dirname(os.path.abspath(folder))).removeprefix("results-1e7-")
+        # a folder is labelled by its name, results-1e7-NAME/TASK/ (this directory's layout) by NAME
+        path = os.path.abspath(folder)
+        label = os.path.basename(path)
+        if label in TASKS:
+            label = os.path.basename(os.path.dirname(path)).removeprefix("results-1e7-")
         for seed, row in sorted(results.items()):
             winner = int(row["start"])
             curve = curves[(seed, winner)]
