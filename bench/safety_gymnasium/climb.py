@@ -19,6 +19,7 @@ from collections import defaultdict
 
 import numpy as np
 
+# run.py's task names (not imported: run.py needs safety-gymnasium, this reads CSV files only)
 TASKS = ("halfcheetah", "hopper", "swimmer")
 
 WINDOW = 2.5e5
