@@ -5,7 +5,8 @@ the choice, 1e6 steps before the end, and at the end.
     python climb.py [--task hopper] FOLDER [FOLDER ...]
 
 Reads each folder's `results.csv` (which start learned on) and `curves.csv` (the run's
-steps, so windows are in the whole run's steps). A window is 2.5e5 steps wide.
+steps, so windows are in the whole run's steps). A window is 2.5e5 steps wide. With one
+start, "after the choice" is the start of learning.
 Then a bound on what a restart rule (a fresh start when the winner stalls) could add:
 the mean returned reward if every seed that returned less than `--standing` (a policy
 that stands) returned instead the mean of the others.
@@ -44,24 +45,29 @@ def main():
     print("|---|---|---|---|---|---|---|---|")
     gains, returned = [], []
     for folder in args.folders:
-        with open(os.path.join(folder, "results.csv")) as f:
-            results = {int(r["seed"]): r for r in csv.DictReader(f) if r["task"] == args.task}
-        curves = defaultdict(list)
-        with open(os.path.join(folder, "curves.csv")) as f:
-            for r in csv.DictReader(f):
-                if r["task"] == args.task:
-                    curves[(int(r["seed"]), int(r.get("start", 0)))].append((int(r["steps"]), float(r["population_reward"])))
+        try:
+            with open(os.path.join(folder, "results.csv")) as f:
+                results = {int(r["seed"]): r for r in csv.DictReader(f) if r["task"] == args.task}
+            curves = defaultdict(list)
+            with open(os.path.join(folder, "curves.csv")) as f:
+                for r in csv.DictReader(f):
+                    if r["task"] == args.task:
+                        curves[(int(r["seed"]), int(r.get("start", 0)))].append((int(r["steps"]), float(r["population_reward"])))
+        except OSError as e:
+            raise SystemExit(f"{folder}: {e.strerror} ({e.filename}); give run.py output folders")
         # a folder is labelled by its name, results-1e7-NAME/TASK/ (this directory's layout) by NAME
         path = os.path.abspath(folder)
         label = os.path.basename(path)
         if label in TASKS:
             label = os.path.basename(os.path.dirname(path)).removeprefix("results-1e7-")
         for seed, row in sorted(results.items()):
-            winner = int(row["start"])
+            winner = int(row.get("start") or 0)
             curve = curves[(seed, winner)]
+            if not curve:
+                raise SystemExit(f"{folder}: curves.csv has no rows for {args.task} seed {seed} start {winner}")
             # The choice: the winner's first iteration past --select-at of its own steps
             # (its steps are contiguous but for one jump over the later starts' learning).
-            select_at = json.loads(row["settings"]).get("select_at", 0.0)
+            select_at = json.loads(row.get("settings") or "{}").get("select_at", 0.0)
             own, choice = 0, curve[0][0]
             for (a, _), (b, _) in zip(curve, curve[1:]):
                 own += b - a if b - a < 1e5 else 0
@@ -76,6 +82,8 @@ def main():
             print(f"| {label} | {seed} "
                   f"| {winner} | " + " | ".join(f"{c:.0f}" for c in cells)
                   + f" | {gains[-1]:+.0f} | {float(row['returned_reward']):.0f} |")
+    if not gains:
+        raise SystemExit(f"no {args.task} rows in {', '.join(args.folders)}")
     g = np.array(gains)
     print(f"\ngain in the last 1e6 steps: mean {g.mean():+.0f}, median {np.median(g):+.0f}, "
           f"{int(np.sum(g > 0))}/{len(g)} positive")
@@ -83,6 +91,9 @@ def main():
         return
     r = np.array(returned)
     moving = r[r >= args.standing]
+    if not moving.size:
+        print(f"returned: mean {r.mean():.1f} over {len(r)} seeds, every one below {args.standing:g}")
+        return
     print(f"returned: mean {r.mean():.1f} over {len(r)} seeds; {len(r) - len(moving)} below {args.standing:g}; "
           f"with those at the others' mean ({moving.mean():.1f}): {np.where(r < args.standing, moving.mean(), r).mean():.1f}")
 
