@@ -4,8 +4,8 @@ the choice, 1e6 steps before the end, and at the end.
 
     python climb.py [--task hopper] FOLDER [FOLDER ...]
 
-Reads each folder's `results.csv` (which start learned on) and `curves.csv` (the run's
-steps, so windows are in the whole run's steps). A window is 2.5e5 steps wide. With one
+Reads each folder's `results.csv` (which start learned on) and `curves.csv` (each start's
+curve in its own learning steps, as `escape.py` reads it). A window is 2.5e5 steps wide. With one
 start, "after the choice" is the start of learning.
 Then a bound on what a restart rule (a fresh start when the winner stalls) could add:
 the mean returned reward if every seed that returned less than `--standing` (a policy
@@ -16,9 +16,10 @@ import argparse
 import csv
 import json
 import os
-from collections import defaultdict
 
 import numpy as np
+
+from escape import starts
 
 # run.py's task names (not imported: run.py needs safety-gymnasium, this reads CSV files only)
 TASKS = ("halfcheetah", "hopper", "swimmer")
@@ -48,11 +49,9 @@ def main():
         try:
             with open(os.path.join(folder, "results.csv")) as f:
                 results = {int(r["seed"]): r for r in csv.DictReader(f) if r["task"] == args.task}
-            curves = defaultdict(list)
-            with open(os.path.join(folder, "curves.csv")) as f:
-                for r in csv.DictReader(f):
-                    if r["task"] == args.task:
-                        curves[(int(r["seed"]), int(r.get("start", 0)))].append((int(r["steps"]), float(r["population_reward"])))
+            # each start's curve in its own steps (escape.py's reading of curves.csv)
+            found = starts([os.path.join(folder, "curves.csv")], args.task)
+            curves = {(int(seed), int(k)): curve for (seed, k, _, _), (_, curve, _) in found.items()}
         except OSError as e:
             raise SystemExit(f"{folder}: {e.strerror} ({e.filename}); give run.py output folders")
         # a folder is labelled by its name, results-1e7-NAME/TASK/ (this directory's layout) by NAME
@@ -62,18 +61,12 @@ def main():
             label = os.path.basename(os.path.dirname(path)).removeprefix("results-1e7-")
         for seed, row in sorted(results.items()):
             winner = int(row.get("start") or 0)
-            curve = curves[(seed, winner)]
+            curve = curves.get((seed, winner))
             if not curve:
                 raise SystemExit(f"{folder}: curves.csv has no rows for {args.task} seed {seed} start {winner}")
-            # The choice: the winner's first iteration past --select-at of its own steps
-            # (its steps are contiguous but for one jump over the later starts' learning).
+            # The choice: the winner's first iteration past --select-at of its own steps.
             select_at = json.loads(row.get("settings") or "{}").get("select_at", 0.0)
-            own, choice = 0, curve[0][0]
-            for (a, _), (b, _) in zip(curve, curve[1:]):
-                own += b - a if b - a < 1e5 else 0
-                if own >= select_at:
-                    choice = b
-                    break
+            choice = next((steps for steps, _ in curve if steps >= select_at), curve[-1][0])
             end = curve[-1][0]
             cells = [mean_in(curve, choice, choice + WINDOW), mean_in(curve, end - 1e6 - WINDOW, end - 1e6),
                      mean_in(curve, end - WINDOW, end + 1)]

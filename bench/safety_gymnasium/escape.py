@@ -22,8 +22,9 @@ BIG_STEP = 1e5  # a jump in the steps column this large is other starts' learnin
 
 
 def starts(paths, task):
-    """[(initial std, [(steps of this start, population reward)], its longest iteration)], a
-    start met in several files once, with its longest curve."""
+    """{(seed, start, first reward, first max_std): (initial std, [(steps of this start,
+    population reward)], its longest iteration)}, a start met in several files once, with
+    its longest curve."""
     found = {}
     for path in paths:
         rows = defaultdict(list)
@@ -45,7 +46,7 @@ def starts(paths, task):
             key = (seed, k, rs[0]["population_reward"], rs[0]["max_std"])
             if key not in found or len(found[key][1]) < len(curve):
                 found[key] = (float(rs[0]["max_std"]), curve, longest)
-    return found.values()
+    return found
 
 
 def width(std):
@@ -65,7 +66,7 @@ def main():
     if not paths:
         raise SystemExit(f"no curves.csv under {folders}")
     by_width = defaultdict(list)
-    for std, curve, longest in starts(paths, args.task):
+    for std, curve, longest in starts(paths, args.task).values():
         passed = next((s for s, reward in curve if reward > args.threshold), None)
         by_width[width(std)].append((curve[-1][0] + longest, passed))
     print(f"{args.task}: starts whose population mean reward passed {args.threshold:g}, by their own steps")
