@@ -64,8 +64,9 @@ def main():
             curve = curves.get((seed, winner))
             if not curve:
                 raise SystemExit(f"{folder}: curves.csv has no rows for {args.task} seed {seed} start {winner}")
-            # The choice: the winner's first iteration past --select-at of its own steps.
+            # The choice: the winner's first iteration past --select-at (its last rung) of its own steps.
             select_at = json.loads(row.get("settings") or "{}").get("select_at", 0.0)
+            select_at = select_at[-1] if isinstance(select_at, list) else select_at
             choice = next((steps for steps, _ in curve if steps >= select_at), curve[-1][0])
             end = curve[-1][0]
             cells = [mean_in(curve, choice, choice + WINDOW), mean_in(curve, end - 1e6 - WINDOW, end - 1e6),

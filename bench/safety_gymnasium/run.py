@@ -317,8 +317,9 @@ def main(argv=None):
     # seeds 5-19 for the least of the three tasks' ratios to CPO.
     ap.add_argument("--stds", default="0.03,0.03,0.1,0.3,0.3",
                     help="the initial std of each start of the portfolio (one value: a single run)")
-    ap.add_argument("--select-at", type=float, default=None,
-                    help="learning steps of each start before the choice (default: 0.15 of --steps, 1.5e6 at 1e7)")
+    ap.add_argument("--select-at", default=None,
+                    help="learning steps of each start before the choice (default: 0.15 of --steps, 1.5e6 at 1e7); "
+                         "increasing values separated by commas are rungs of successive halving, e.g. 1e6,2e6")
     ap.add_argument("--select-episodes", type=int, default=5, help="episodes of each start's mean policy for the choice")
     ap.add_argument("--checkpoints", type=int, default=8,
                     help="candidates for the returned policy: the mean at the last C checkpoints, --checkpoint-every "
@@ -342,7 +343,12 @@ def main(argv=None):
         ap.error(f"--stds ({args.stds!r}) must be numbers separated by commas, e.g. 0.03,0.1,0.3")
     if not args.stds or min(args.stds) <= 0:
         ap.error(f"--stds ({args.stds}) needs at least one std, each > 0")
-    args.select_at = 0.15 * args.steps if args.select_at is None else args.select_at
+    try:
+        rungs = [0.15 * args.steps] if args.select_at is None else [float(x) for x in args.select_at.split(",") if x.strip()]
+        cce.portfolio.rung_list(rungs)
+    except ValueError:
+        ap.error(f"--select-at ({args.select_at}) must be one step count or increasing ones separated by commas, each > 0")
+    args.select_at = rungs[0] if len(rungs) == 1 else rungs  # one rung stays a number in the settings
     args.checkpoint_every = args.steps / 20 if args.checkpoint_every is None else args.checkpoint_every
     if args.checkpoints < 1 or args.checkpoint_every <= 0:
         ap.error("--checkpoints must be at least 1 and --checkpoint-every above 0")
@@ -374,8 +380,11 @@ def main(argv=None):
     if not args.margin_se >= 0:
         ap.error(f"--margin-se ({args.margin_se:g}) must be >= 0")
     starts, reserve = len(args.stds), (args.checkpoints * args.final_episodes * HORIZON if args.checkpoints > 1 else 0)
-    if (starts * (args.select_at + args.select_episodes * HORIZON) if starts > 1 else 0) + reserve >= args.steps:
-        ap.error(f"{starts} starts x (--select-at {args.select_at:g} + {args.select_episodes} episodes) and the final "
+    choice_steps = cce.portfolio.selection_steps(starts, cce.portfolio.rung_list(args.select_at),
+                                                 args.select_episodes * HORIZON)
+    if choice_steps + reserve >= args.steps:
+        rung_text = ",".join(f"{r:g}" for r in cce.portfolio.rung_list(args.select_at))
+        ap.error(f"{starts} starts to --select-at {rung_text} with {args.select_episodes} episodes and the final "
                  f"choice's {reserve} steps leave nothing of --steps ({args.steps:g})")
     args.seed_list = list(range(args.first_seed, args.first_seed + args.seeds))
     try:

@@ -148,6 +148,30 @@ def test_marks_passed_at_once_give_one_candidate_and_only_played_episodes_count(
     result.start.evaluator.close()
 
 
+def test_successive_halving_keeps_the_better_half_at_each_rung_and_counts_every_step():
+    # Earnings an episode: 5, 10 at cost 50 (out of the bound), 7.5 and 6.
+    starts = [flat_start(1.0, 0.0, seed=0), flat_start(2.0, 10.0, seed=1), flat_start(1.5, 0.0, seed=2),
+              flat_start(1.2, 0.0, seed=3)]
+    calls = []
+    result = search(
+        starts, budget=600, episode_steps=LENGTH, population_steps=20, bound=25.0,
+        select_at=[40, 80], select_episodes=2, checkpoints=1,
+        on_iteration=lambda k, steps, report, ev: calls.append((k, steps)),
+    )
+    # By hand: rung 0, each start 2 populations of 20 steps (to 160), then 4 x 2 episodes
+    # of 5 steps (200). Within the bound 7.5 > 6 > 5, so starts 2 and 3 go on (4 // 2 = 2):
+    # 2 populations each to the rung at 80 of their own steps (280), 2 x 2 episodes (300).
+    # Start 2 earns more and learns on to the budget: 15 populations, to 600.
+    assert [(s["start"], s["rung"], s["objective"]) for s in result.selection] == [
+        (0, 0, 5.0), (1, 0, 10.0), (2, 0, 7.5), (3, 0, 6.0), (2, 1, 7.5), (3, 1, 6.0)]
+    assert result.winner == 2
+    assert calls == [(0, 20), (0, 40), (1, 60), (1, 80), (2, 100), (2, 120), (3, 140), (3, 160),
+                     (2, 220), (2, 240), (3, 260), (3, 280)] + [(2, s) for s in range(320, 601, 20)]
+    assert result.steps == 600
+    assert cce.portfolio.selection_steps(4, [40.0, 80.0], 2 * LENGTH) == 300
+    result.start.evaluator.close()
+
+
 def test_with_every_start_above_the_bound_the_cheapest_learns_on():
     starts = [flat_start(2.0, 10.0, seed=0), flat_start(1.0, 6.0, seed=1)]
     result = search(starts, budget=300, episode_steps=LENGTH, population_steps=20, bound=25.0,
@@ -175,6 +199,8 @@ def test_the_search_is_the_same_for_any_worker_count():
     "options, message",
     [
         (dict(budget=100, select_at=60), "leave nothing of the budget"),
+        (dict(budget=1000, select_at=[40, 20]), "increasing ones, each > 0"),
+        (dict(budget=1000, select_at=[]), "must be one step count or increasing ones"),
         (dict(budget=1000, checkpoints=0), "checkpoints (0) must be at least 1"),
         (dict(budget=1000, checkpoints=2, final_episodes=1), "at least 2"),
         (dict(budget=1000, select_episodes=0), "select_episodes (0)"),

@@ -4,11 +4,15 @@ One CCE run can settle in a poor local optimum (a standing hopper) or end on a p
 whose cost sits on the limit. `search` spends one budget of simulated steps as follows:
 
 1. **Starts.** Each start (its own optimizer, often with its own initial std, its policy
-   and its evaluator) learns `select_at` steps, one after the other.
+   and its evaluator) learns `select_at` steps (the first rung), one after the other.
 2. **The choice of a start.** Each start's mean policy plays `select_episodes` episodes
    (seeds from `certification_seed(start seed, SELECTION_STREAM)`). The start with the
    largest mean objective among those whose mean cost is within the bound learns on
    with the rest of the budget; if none is within, the one with the smallest cost.
+   With several rungs (`select_at` a list of increasing step counts, successive halving)
+   the choice is made at each: at every rung but the last the better half (rounded down,
+   at least one) of the starts still in learn on to the next rung, at the last one the
+   best; rung r's episodes come from stream `SELECTION_STREAM + r`.
 3. **The returned policy.** The candidates are the final mean and the means at the
    `checkpoints - 1` marks before it, `checkpoint_every` steps apart (taken at the first
    iteration past a mark; marks passed at once give one candidate), each kept with a copy
@@ -30,7 +34,7 @@ from __future__ import annotations
 
 import copy
 from dataclasses import dataclass, field
-from typing import Callable, List, Optional
+from typing import Callable, List, Optional, Sequence, Union
 
 import numpy as np
 
@@ -46,6 +50,26 @@ FINAL_STREAM = 0xF1AC40
 # the bound: the check that follows is on other episodes, and the best of several
 # candidates judged on the same episodes tends to be a lucky one.
 MARGIN_SE = 3.0
+
+
+def rung_list(select_at) -> List[float]:
+    """`select_at` (one step count, or increasing ones: the rungs) as a list, checked."""
+    rungs = [float(r) for r in np.atleast_1d(np.asarray(select_at, dtype=np.float64))]
+    if not rungs or not all(r > 0 and np.isfinite(r) for r in rungs) or any(b <= a for a, b in zip(rungs, rungs[1:])):
+        raise ValueError(f"select_at ({select_at}) must be one step count or increasing ones, each > 0")
+    return rungs
+
+
+def selection_steps(starts: int, rungs: List[float], choice_steps: float) -> float:
+    """An upper bound on the steps of the choice of a start: each rung's learning and its
+    `choice_steps` a start, for the starts still in (the better half of the last rung's)."""
+    if starts < 2:
+        return 0.0
+    total, alive, done = 0.0, starts, 0.0
+    for r, rung in enumerate(rungs):
+        total += alive * (rung - done + choice_steps)
+        done, alive = rung, 1 if r == len(rungs) - 1 else max(1, alive // 2)
+    return total
 
 
 def start_seed(seed: int, k: int) -> int:
@@ -86,8 +110,8 @@ class SearchResult:
     `winner`: the index of the start that learned on; `start`: that start (its policy
     holds the final statistics); `candidates`, `chosen`: the final choice (index into
     `candidates`; candidate 0 is the final mean); `steps`: the budget spent;
-    `selection`: per start, the mean objective and cost of its mean at the choice
-    (empty with one start); `choice`: per candidate, the mean objective, cost and
+    `selection`: per start at each rung of the choice, in order, its index (`start`),
+    the rung and the mean objective and cost of its mean there (empty with one start); `choice`: per candidate, the mean objective, cost and
     cost bound on the final choice's episodes (empty with one candidate)."""
 
     winner: int
@@ -154,7 +178,7 @@ def search(
     episode_steps: int,
     population_steps: int,
     bound: float,
-    select_at: float = 2e6,
+    select_at: Union[float, Sequence[float]] = 2e6,
     select_episodes: int = 5,
     checkpoints: int = 8,
     checkpoint_every: float = 5e5,
@@ -178,11 +202,13 @@ def search(
         raise ValueError(f"the final choice needs final_episodes of at least 2 (a standard error), got {final_episodes}")
     if not margin_se >= 0:
         raise ValueError(f"margin_se ({margin_se}) must be >= 0")
-    selection_cost = len(starts) * (select_at + select_episodes * episode_steps) if len(starts) > 1 else 0
+    rungs = rung_list(select_at)
+    selection_cost = selection_steps(len(starts), rungs, select_episodes * episode_steps)
     reserve = checkpoints * final_episodes * episode_steps if checkpoints > 1 else 0
     if selection_cost + reserve >= budget:
-        raise ValueError(f"{len(starts)} starts of {select_at:g} steps and {select_episodes} episodes, and the final "
-                         f"choice's {reserve} steps, leave nothing of the budget ({budget:g})")
+        raise ValueError(f"{len(starts)} starts to {', '.join(f'{r:g}' for r in rungs)} steps with {select_episodes} "
+                         f"episodes at each choice, and the final choice's {reserve} steps, leave nothing of the "
+                         f"budget ({budget:g})")
     steps, saved = 0, []
 
     def learn(k, until, marks=()):
@@ -201,20 +227,29 @@ def search(
 
     winner, selection = 0, []
     if len(starts) > 1:
-        for k in range(len(starts)):
-            learn(k, steps + select_at)
-        for k, start in enumerate(starts):
-            episode_seed = certification_seed(start.opt.seed, SELECTION_STREAM)
-            j, z = start.evaluator.returns(start.opt.mean[None, :], seed=episode_seed, episodes=select_episodes)
-            steps += select_episodes * episode_steps  # an upper bound: episodes may end sooner
-            selection.append(dict(objective=float(j.mean()), cost=float(z.mean())))
-            log(f"start {k}: mean policy on {select_episodes} episodes: objective {j.mean():.1f}, cost {z.mean():.2f}")
-        score = [(s["cost"] <= bound, s["objective"] if s["cost"] <= bound else -s["cost"]) for s in selection]
-        winner = max(range(len(starts)), key=lambda k: score[k])
-        for k, start in enumerate(starts):
-            if k != winner:
-                start.evaluator.close()
-        log(f"start {winner} learns on")
+        alive, done = list(range(len(starts))), 0.0
+        for r, rung in enumerate(rungs):
+            for k in alive:
+                learn(k, steps + rung - done)
+            done, score = rung, {}
+            for k in alive:
+                start = starts[k]
+                episode_seed = certification_seed(start.opt.seed, SELECTION_STREAM + r)
+                j, z = start.evaluator.returns(start.opt.mean[None, :], seed=episode_seed, episodes=select_episodes)
+                steps += select_episodes * episode_steps  # an upper bound: episodes may end sooner
+                selection.append(dict(start=k, rung=r, objective=float(j.mean()), cost=float(z.mean())))
+                log(f"start {k}: mean policy on {select_episodes} episodes: objective {j.mean():.1f}, "
+                    f"cost {z.mean():.2f}")
+                feasible = z.mean() <= bound
+                score[k] = (feasible, j.mean() if feasible else -z.mean())
+            keep = 1 if r == len(rungs) - 1 else max(1, len(alive) // 2)
+            kept = sorted(alive, key=lambda k: score[k], reverse=True)[:keep]  # stable: the first of equals
+            for k in alive:
+                if k not in kept:
+                    starts[k].evaluator.close()
+            alive = sorted(kept)
+            log(f"start{'s' if keep > 1 else ''} {', '.join(map(str, alive))} learn{'' if keep > 1 else 's'} on")
+        winner = alive[0]
     start = starts[winner]
     end = budget - reserve
     learn(winner, end, marks=[end - i * checkpoint_every for i in range(checkpoints - 1, 0, -1)])
