@@ -201,6 +201,8 @@ def test_the_search_is_the_same_for_any_worker_count():
         (dict(budget=100, select_at=60), "leave nothing of the budget"),
         (dict(budget=1000, select_at=[40, 20]), "increasing ones, each > 0"),
         (dict(budget=1000, select_at=[]), "must be one step count or increasing ones"),
+        (dict(budget=1000, select_at=[[40, 80]]), "must be one step count or increasing ones"),
+        (dict(budget=1000, select_at="soon"), "must be one step count or increasing ones"),
         (dict(budget=1000, checkpoints=0), "checkpoints (0) must be at least 1"),
         (dict(budget=1000, checkpoints=2, final_episodes=1), "at least 2"),
         (dict(budget=1000, select_episodes=0), "select_episodes (0)"),

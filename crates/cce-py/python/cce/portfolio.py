@@ -54,15 +54,18 @@ MARGIN_SE = 3.0
 
 def rung_list(select_at) -> List[float]:
     """`select_at` (one step count, or increasing ones: the rungs) as a list, checked."""
-    rungs = [float(r) for r in np.atleast_1d(np.asarray(select_at, dtype=np.float64))]
+    try:
+        rungs = [float(r) for r in np.atleast_1d(np.asarray(select_at, dtype=np.float64))]
+    except (TypeError, ValueError):
+        rungs = []
     if not rungs or not all(r > 0 and np.isfinite(r) for r in rungs) or any(b <= a for a, b in zip(rungs, rungs[1:])):
         raise ValueError(f"select_at ({select_at}) must be one step count or increasing ones, each > 0")
     return rungs
 
 
 def selection_steps(starts: int, rungs: List[float], choice_steps: float) -> float:
-    """An upper bound on the steps of the choice of a start: each rung's learning and its
-    `choice_steps` a start, for the starts still in (the better half of the last rung's)."""
+    """An upper bound on the steps of the choice of a start: at each rung, the learning of
+    the starts still in up to it and their `choice_steps` each."""
     if starts < 2:
         return 0.0
     total, alive, done = 0.0, starts, 0.0
@@ -111,8 +114,9 @@ class SearchResult:
     holds the final statistics); `candidates`, `chosen`: the final choice (index into
     `candidates`; candidate 0 is the final mean); `steps`: the budget spent;
     `selection`: per start at each rung of the choice, in order, its index (`start`),
-    the rung and the mean objective and cost of its mean there (empty with one start); `choice`: per candidate, the mean objective, cost and
-    cost bound on the final choice's episodes (empty with one candidate)."""
+    the rung and the mean objective and cost of its mean there (empty with one start);
+    `choice`: per candidate, the mean objective, cost and cost bound on the final
+    choice's episodes (empty with one candidate)."""
 
     winner: int
     start: Start
