@@ -380,11 +380,9 @@ def main(argv=None):
     if not args.margin_se >= 0:
         ap.error(f"--margin-se ({args.margin_se:g}) must be >= 0")
     starts, reserve = len(args.stds), (args.checkpoints * args.final_episodes * HORIZON if args.checkpoints > 1 else 0)
-    choice_steps = cce.portfolio.selection_steps(starts, cce.portfolio.rung_list(args.select_at),
-                                                 args.select_episodes * HORIZON)
-    if choice_steps + reserve >= args.steps:
-        rung_text = ",".join(f"{r:g}" for r in cce.portfolio.rung_list(args.select_at))
-        ap.error(f"{starts} starts to --select-at {rung_text} with {args.select_episodes} episodes and the final "
+    rungs = cce.portfolio.rung_list(args.select_at)  # after --quick, which sets its own
+    if cce.portfolio.selection_steps(starts, rungs, args.select_episodes * HORIZON) + reserve >= args.steps:
+        ap.error(f"{starts} starts to --select-at {','.join(f'{r:g}' for r in rungs)} with {args.select_episodes} episodes and the final "
                  f"choice's {reserve} steps leave nothing of --steps ({args.steps:g})")
     args.seed_list = list(range(args.first_seed, args.first_seed + args.seeds))
     try:

@@ -63,6 +63,12 @@ def rung_list(select_at) -> List[float]:
     return rungs
 
 
+def kept_at(rung: int, rungs: List[float], alive: int) -> int:
+    """How many of `alive` starts learn on past rung `rung`: the better half (rounded
+    down, at least one), and one after the last rung."""
+    return 1 if rung == len(rungs) - 1 else max(1, alive // 2)
+
+
 def selection_steps(starts: int, rungs: List[float], choice_steps: float) -> float:
     """An upper bound on the steps of the choice of a start: at each rung, the learning of
     the starts still in up to it and their `choice_steps` each."""
@@ -71,7 +77,7 @@ def selection_steps(starts: int, rungs: List[float], choice_steps: float) -> flo
     total, alive, done = 0.0, starts, 0.0
     for r, rung in enumerate(rungs):
         total += alive * (rung - done + choice_steps)
-        done, alive = rung, 1 if r == len(rungs) - 1 else max(1, alive // 2)
+        done, alive = rung, kept_at(r, rungs, alive)
     return total
 
 
@@ -246,7 +252,7 @@ def search(
                     f"cost {z.mean():.2f}")
                 feasible = z.mean() <= bound
                 score[k] = (feasible, j.mean() if feasible else -z.mean())
-            keep = 1 if r == len(rungs) - 1 else max(1, len(alive) // 2)
+            keep = kept_at(r, rungs, len(alive))
             kept = sorted(alive, key=lambda k: score[k], reverse=True)[:keep]  # stable: the first of equals
             for k in alive:
                 if k not in kept:
